@@ -1,0 +1,153 @@
+"""``drill-twin``: run scenarios through the four-process twin or the monolithic loop.
+
+    drill-twin run SCENARIO [--params FILE] [--name NAME] [--namespace NS]
+    drill-twin monolithic SCENARIO [--params FILE]
+    drill-twin paper                      # the paper's experiments, four processes each
+    drill-twin benchmark [--quick]        # real-time factors and hop costs
+
+SCENARIO is a scenario file or the name of one shipped in ``scenarios/``. Exit codes: 0 done,
+1 the run failed, 2 bad input (file, parameter), 3 a lockstep time-out, 130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from .core.config import ConfigError, Scenario, load_scenario, resolve, twin_config
+from .core.summary import summarize
+from .core.twin import NonFiniteStateError, run_monolithic
+
+PAPER_SCENARIOS = ('paper_pi_compensation', 'paper_open_loop')
+
+
+def share_dir() -> Path:
+    """The source tree when running from it, else the installed package's share directory."""
+    source = Path(__file__).resolve().parents[1]
+    if (source / 'config' / 'twin.yaml').exists():
+        return source
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('drill_twin'))
+    except (ImportError, LookupError, OSError):
+        return source
+
+
+def default_params_file() -> Path:
+    return share_dir() / 'config' / 'twin.yaml'
+
+
+def scenario_path(arg: str) -> Path:
+    p = Path(arg)
+    if p.exists() or p.suffix in ('.yaml', '.yml') or '/' in arg:
+        return p
+    return share_dir() / 'scenarios' / f'{arg}.yaml'
+
+
+def _load(args: argparse.Namespace) -> tuple[Scenario, dict]:
+    scenario = load_scenario(scenario_path(args.scenario))
+    params = Path(args.params) if args.params else default_params_file()
+    return scenario, resolve(params, scenario)
+
+
+def cmd_monolithic(args: argparse.Namespace) -> int:
+    scenario, records = _load(args)
+    t0 = time.perf_counter()
+    traj = run_monolithic(twin_config(records))
+    wall = time.perf_counter() - t0
+    print(f'{scenario.name}: monolithic, {len(traj.t) - 1} steps in {wall:.3f} s wall')
+    for line in summarize(traj.t, traj.omega1, traj.omega2).lines():
+        print('  ' + line)
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .launcher import run_scenario
+    scenario, records = _load(args)
+    name = args.name or scenario.name
+    run_dir = Path(args.log_dir) / name
+    print(f'{name}: {scenario.description or scenario.name}')
+    print(f'  four nodes in four processes, namespace /{args.namespace}, logs in {run_dir}/')
+    result = run_scenario(scenario, records, run_dir, namespace=args.namespace,
+                          progress=None if args.quiet else sys.stdout)
+    for m in result.messages:
+        print(f'  error: {m}' if result.exit_code else f'  {m}', file=sys.stderr if result.exit_code else sys.stdout)
+    if result.summary is not None:
+        for line in result.summary.lines():
+            print('  ' + line)
+    print(f'  wall time        {result.wall_s:.2f} s (real-time factor {result.real_time_factor:.1f}x, '
+          'including start-up)')
+    _write_csv(run_dir / 'joint_states.csv', result.samples, records)
+    return result.exit_code
+
+
+def _write_csv(path: Path, samples, records) -> None:
+    from .core.params import TimingParams
+    dt = records['plant'][TimingParams].dt
+    with open(path, 'w') as f:
+        f.write('t_s,phi2_rad,phi1_rad,omega2_rad_s,omega1_rad_s,t2_applied_Nm,t_lob_Nm\n')
+        for row in samples:
+            f.write(','.join([f'{row[0] * dt:.9f}'] + [repr(float(v)) for v in row[1:]]) + '\n')
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    worst = 0
+    for name in PAPER_SCENARIOS:
+        args.scenario, args.name = name, None
+        code = cmd_run(args)
+        worst = worst or code
+        print()
+    return worst
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    from .benchmark import main as bench_main
+    return bench_main(quick=args.quick)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='drill-twin', description=__doc__.split('\n')[0])
+    sub = p.add_subparsers(dest='command', required=True)
+
+    def scenario_cmd(name: str, help_: str, func) -> argparse.ArgumentParser:
+        s = sub.add_parser(name, help=help_)
+        s.add_argument('scenario', help='scenario file, or the name of a shipped scenario')
+        s.add_argument('--params', help='ROS 2 parameter file (default: the package config/twin.yaml)')
+        s.set_defaults(func=func)
+        return s
+
+    for s in (scenario_cmd('run', 'run a scenario through the four-process twin', cmd_run),):
+        s.add_argument('--name', help='run name (default: the scenario name)')
+    r = sub.choices['run']
+    paper = sub.add_parser('paper', help="run the paper's experiments through the four-process twin")
+    paper.add_argument('--params')
+    paper.set_defaults(func=cmd_paper)
+    for s in (r, paper):
+        s.add_argument('--namespace', default='drill', help='namespace of the twin (default: drill)')
+        s.add_argument('--log-dir', default='log/drill_twin', help='where node logs and CSV go')
+        s.add_argument('--quiet', action='store_true', help='no progress lines')
+    scenario_cmd('monolithic', 'run a scenario in this process, without ROS', cmd_monolithic)
+    b = sub.add_parser('benchmark', help='measure real-time factors')
+    b.add_argument('--quick', action='store_true', help='fewer repeats')
+    b.set_defaults(func=cmd_benchmark)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f'drill-twin: error: {exc}', file=sys.stderr)
+        return 2
+    except NonFiniteStateError as exc:
+        print(f'drill-twin: error: {exc}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

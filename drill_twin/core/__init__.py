@@ -1,0 +1,1 @@
+"""The model core: physics, control and estimation math. numpy and math only; never rclpy."""

@@ -1,0 +1,103 @@
+"""Two-inertia drillstring plant, Eqs. (1)-(2), and its integrator.
+
+State (all SI): phi1 bit angle [rad], omega1 bit speed [rad/s], phi twist phi2 - phi1 [rad],
+omega2 table speed [rad/s]. Input: table torque T2 [N m], held constant over one exchange step.
+
+The integrator is an embedded Dormand-Prince 5(4) pair with error control inside every exchange
+step. Near zero bit speed dT_lob/dOmega1 is about 1.4e4 N m s/rad (a 26 ms time constant on J1):
+the step size shrinks there so that accuracy, not only stability, is kept through stick-slip.
+"""
+from __future__ import annotations
+
+import math
+
+from .friction import t_lob
+from .jit import kernel
+
+RTOL = 1e-10
+ATOL = 1e-10
+MAX_SUBSTEPS = 100000
+
+# Dormand-Prince 5(4) tableau
+A21 = 1.0 / 5.0
+A31, A32 = 3.0 / 40.0, 9.0 / 40.0
+A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+A51, A52, A53, A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+A61, A62, A63, A64, A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
+B1, B3, B4, B5, B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
+                          22.0 / 525.0, -1.0 / 40.0)
+
+
+@kernel
+def plant_rhs(omega1, phi, omega2, t2, j1, j2, c1, c2, k, t_d, a1, a2, a3):
+    """Time derivatives (dphi1, domega1, dphi, domega2) of Eqs. (1)-(2)."""
+    dw1 = (-c1 * omega1 + k * phi - t_lob(omega1, t_d, a1, a2, a3)) / j1
+    dw2 = (-c2 * omega2 - k * phi + t2) / j2
+    return omega1, dw1, omega2 - omega1, dw2
+
+
+@kernel
+def plant_advance(phi1, omega1, phi, omega2, h, t2, dt, j1, j2, c1, c2, k, t_d, a1, a2, a3):
+    """Integrate the plant over ``dt`` [s] with T2 held; returns (phi1, omega1, phi, omega2, h_next).
+
+    ``h`` is the substep to try first (the previous call's ``h_next``, or ``dt``). On failure
+    (non-finite state or more than MAX_SUBSTEPS substeps) every returned value is NaN.
+    """
+    nan = math.nan
+    t = 0.0
+    if not (h > 0.0) or h > dt:
+        h = dt
+    x0, x1, x2, x3 = phi1, omega1, phi, omega2
+    k11, k12, k13, k14 = plant_rhs(x1, x2, x3, t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+    n = 0
+    while t < dt:
+        n += 1
+        if n > MAX_SUBSTEPS:
+            return nan, nan, nan, nan, nan
+        last = False
+        h_try = h
+        if t + h >= dt * (1.0 - 1e-12):
+            h = dt - t
+            last = True
+        k21, k22, k23, k24 = plant_rhs(x1 + h * A21 * k12, x2 + h * A21 * k13, x3 + h * A21 * k14,
+                                       t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+        k31, k32, k33, k34 = plant_rhs(x1 + h * (A31 * k12 + A32 * k22), x2 + h * (A31 * k13 + A32 * k23),
+                                       x3 + h * (A31 * k14 + A32 * k24), t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+        k41, k42, k43, k44 = plant_rhs(x1 + h * (A41 * k12 + A42 * k22 + A43 * k32),
+                                       x2 + h * (A41 * k13 + A42 * k23 + A43 * k33),
+                                       x3 + h * (A41 * k14 + A42 * k24 + A43 * k34),
+                                       t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+        k51, k52, k53, k54 = plant_rhs(x1 + h * (A51 * k12 + A52 * k22 + A53 * k32 + A54 * k42),
+                                       x2 + h * (A51 * k13 + A52 * k23 + A53 * k33 + A54 * k43),
+                                       x3 + h * (A51 * k14 + A52 * k24 + A53 * k34 + A54 * k44),
+                                       t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+        k61, k62, k63, k64 = plant_rhs(x1 + h * (A61 * k12 + A62 * k22 + A63 * k32 + A64 * k42 + A65 * k52),
+                                       x2 + h * (A61 * k13 + A62 * k23 + A63 * k33 + A64 * k43 + A65 * k53),
+                                       x3 + h * (A61 * k14 + A62 * k24 + A63 * k34 + A64 * k44 + A65 * k54),
+                                       t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+        y0 = x0 + h * (B1 * k11 + B3 * k31 + B4 * k41 + B5 * k51 + B6 * k61)
+        y1 = x1 + h * (B1 * k12 + B3 * k32 + B4 * k42 + B5 * k52 + B6 * k62)
+        y2 = x2 + h * (B1 * k13 + B3 * k33 + B4 * k43 + B5 * k53 + B6 * k63)
+        y3 = x3 + h * (B1 * k14 + B3 * k34 + B4 * k44 + B5 * k54 + B6 * k64)
+        k71, k72, k73, k74 = plant_rhs(y1, y2, y3, t2, j1, j2, c1, c2, k, t_d, a1, a2, a3)
+        err = 0.0
+        e = h * (E1 * k11 + E3 * k31 + E4 * k41 + E5 * k51 + E6 * k61 + E7 * k71)
+        err = max(err, abs(e) / (ATOL + RTOL * max(abs(x0), abs(y0))))
+        e = h * (E1 * k12 + E3 * k32 + E4 * k42 + E5 * k52 + E6 * k62 + E7 * k72)
+        err = max(err, abs(e) / (ATOL + RTOL * max(abs(x1), abs(y1))))
+        e = h * (E1 * k13 + E3 * k33 + E4 * k43 + E5 * k53 + E6 * k63 + E7 * k73)
+        err = max(err, abs(e) / (ATOL + RTOL * max(abs(x2), abs(y2))))
+        e = h * (E1 * k14 + E3 * k34 + E4 * k44 + E5 * k54 + E6 * k64 + E7 * k74)
+        err = max(err, abs(e) / (ATOL + RTOL * max(abs(x3), abs(y3))))
+        if not math.isfinite(err):
+            return nan, nan, nan, nan, nan
+        factor = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+        if err <= 1.0:
+            t = dt if last else t + h
+            x0, x1, x2, x3 = y0, y1, y2, y3
+            k11, k12, k13, k14 = k71, k72, k73, k74  # first-same-as-last
+            h = max(h * factor, h_try) if last else h * factor
+        else:
+            h = h * factor
+    return x0, x1, x2, x3, min(h, dt)

@@ -1,0 +1,213 @@
+"""The project's launcher: the four nodes as separate processes, one scenario, a summary.
+
+``ros2 launch drill_twin twin.launch.py`` does the same start-up on a machine with ROS 2; this
+module exists because launch_ros cannot be installed from PyPI. It writes the resolved
+parameters of the run to a ROS parameter file, starts ``plant``, ``top_drive``,
+``friction_compensator`` and ``controller`` with ``--ros-args --params-file``, watches
+``joint_states`` with a monitor node in this process, and stops everything at the end, on a
+signal, or when a node fails.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, TextIO
+
+import numpy as np
+import yaml
+
+from .core.config import NODES, Scenario, ros_parameter_file, with_timing
+from .core.params import TimingParams
+from .core.summary import RunSummary, summarize
+
+STOP_GRACE_S = 1.5
+
+
+@dataclass
+class RunResult:
+    """What a launched run produced."""
+
+    exit_code: int
+    samples: np.ndarray           # joint_states rows: step, phi2, phi1, omega2, omega1, T2, T_lob
+    summary: RunSummary | None
+    wall_s: float
+    sim_s: float
+    messages: list[str] = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_s / self.wall_s if self.wall_s > 0 else float('nan')
+
+
+def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
+    """The command that starts one node, as ``ros2 run drill_twin <node>`` would."""
+    exe = Path(sys.executable).with_name(node)
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', f'drill_twin.nodes.{node}']
+    return cmd + ['--ros-args', '--params-file', str(params_file), '-r', f'__ns:=/{namespace}']
+
+
+class _Monitor:
+    """An rclpy node in this process that collects joint_states."""
+
+    def __init__(self, namespace: str, period_ns: int) -> None:
+        import rclpy
+        from sensor_msgs.msg import JointState
+
+        from .nodes.base import OBSERVER_QOS, make_executor, step_of
+        from .nodes.messages import JOINT_STATES
+        from .wire import decode_joint_state
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('launcher_monitor', namespace=namespace, context=self.context)
+        self.rows: dict[int, tuple[float, ...]] = {}
+        self.newest = -1
+
+        def on_joint_states(data: bytes) -> None:
+            fields = JOINT_STATES.decode(data)
+            if fields is None:
+                m = decode_joint_state(data)
+                fields = (m.sec, m.nanosec, *m.position, *m.velocity, *m.effort)
+            k = step_of(fields[0], fields[1], period_ns)
+            self.rows[k] = (k, *fields[2:])
+            self.newest = max(self.newest, k)
+
+        self.node.create_subscription(JointState, 'joint_states', on_joint_states, OBSERVER_QOS, raw=True)
+        self.executor = make_executor(self.context)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            self.executor.spin_once(timeout_sec=min(left, 0.05))
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+    def samples(self) -> np.ndarray:
+        if not self.rows:
+            return np.zeros((0, 7))
+        return np.array([self.rows[k] for k in sorted(self.rows)], dtype=float)
+
+
+def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path, *,
+                 namespace: str = 'drill', progress: TextIO | None = None,
+                 extra_processes: list[tuple[str, list[str]]] | None = None,
+                 stop_requested: Callable[[], bool] | None = None) -> RunResult:
+    """Run the four nodes on ``records`` until the scenario's duration has been simulated."""
+    records = with_timing(records, duration_s=scenario.duration_s)
+    timing: TimingParams = records['plant'][TimingParams]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    params_file = run_dir / 'parameters.yaml'
+    params_file.write_text(yaml.safe_dump(ros_parameter_file(records, namespace), sort_keys=False))
+    last_step = timing.steps
+
+    stop = {'signal': None}
+    previous = {s: signal.signal(s, lambda signum, _f: stop.__setitem__('signal', signum))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    monitor = _Monitor(namespace, timing.period_ns)
+    procs: dict[str, subprocess.Popen] = {}
+    logs: dict[str, Path] = {}
+    messages: list[str] = []
+    code = 0
+    t0 = time.monotonic()
+    try:
+        commands = [(n, node_command(n, params_file, namespace)) for n in NODES] + list(extra_processes or [])
+        for name, cmd in commands:
+            logs[name] = run_dir / f'{name}.log'
+            with open(logs[name], 'wb') as log:
+                procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                               start_new_session=True)
+        last_report = 0.0
+        reported_dead: set[str] = set()
+        deadline_after_death = None
+        while True:
+            monitor.spin(0.05)
+            if stop['signal'] is not None or (stop_requested and stop_requested()):
+                messages.append(f'stopped by signal {stop["signal"]}' if stop['signal'] else 'stopped')
+                code = 130
+                break
+            now = time.monotonic()
+            if progress is not None and now - last_report > 1.0:
+                last_report = now
+                done = max(monitor.newest, 0)
+                progress.write(f'  t = {done * timing.dt:7.2f} / {scenario.duration_s:g} s simulated '
+                               f'({100.0 * done / max(last_step, 1):5.1f} %), {now - t0:6.1f} s wall\n')
+                progress.flush()
+            for name, p in procs.items():
+                rc = p.poll()
+                if rc not in (None, 0) and name not in reported_dead:
+                    reported_dead.add(name)
+                    messages.append(f'{name} exited with {_describe(rc)}: {_last_error(logs[name])}')
+                    code = code or (rc if rc > 0 else 1)
+                    # give the peers the chance to notice and time out on their own
+                    deadline_after_death = now + timing.step_timeout_s + 2.0
+            if all(p.poll() is not None for p in procs.values()):
+                break
+            if deadline_after_death is not None and now > deadline_after_death:
+                messages.append('stopping the nodes still running after a node failed')
+                break
+        if code == 0:
+            waited = time.monotonic() + 2.0   # the nodes flushed before exiting; take the last messages
+            while monitor.newest < last_step and time.monotonic() < waited:
+                monitor.spin(0.05)
+    finally:
+        _stop_all(procs)
+        wall = time.monotonic() - t0
+        samples = monitor.samples()
+        monitor.close()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    for name, p in procs.items():
+        if p.returncode not in (0, None) and name not in {m.split(' ')[0] for m in messages}:
+            messages.append(f'{name} exited with {_describe(p.returncode)}: {_last_error(logs[name])}')
+            code = code or 1
+    if code == 0 and (len(samples) != last_step + 1):
+        messages.append(f'joint_states: received {len(samples)} of {last_step + 1} steps')
+        code = 1
+    summary = summarize(samples[:, 0] * timing.dt, samples[:, 4], samples[:, 3]) if len(samples) else None
+    return RunResult(code, samples, summary, wall, (samples[-1, 0] * timing.dt) if len(samples) else 0.0, messages)
+
+
+def _describe(rc: int) -> str:
+    if rc < 0:
+        try:
+            return f'signal {signal.Signals(-rc).name}'
+        except ValueError:
+            return f'signal {-rc}'
+    return f'exit code {rc}'
+
+
+def _last_error(log: Path) -> str:
+    try:
+        lines = [ln.strip() for ln in log.read_text(errors='replace').splitlines() if ln.strip()]
+    except OSError:
+        return '(no log)'
+    errors = [ln for ln in lines if 'ERROR' in ln or ln.startswith('error')]
+    return (errors or lines or ['(no output)'])[-1]
+
+
+def _stop_all(procs: dict[str, subprocess.Popen]) -> None:
+    for p in procs.values():
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    end = time.monotonic() + STOP_GRACE_S
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.0, end - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()

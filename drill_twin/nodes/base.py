@@ -1,0 +1,275 @@
+"""What the four twin nodes share: timing, inputs per step, the lockstep and realtime loops.
+
+A node is a thin shell: it turns messages into numbers, calls its core device once per step
+and turns the result back into messages. The stepping rule is the core's schedule
+(:mod:`drill_twin.core.twin`): the output of step k is computed from the inputs stamped k-1.
+
+- lockstep: a step runs as soon as every input of step k-1 has arrived; no timer, no sleep.
+  A step that waits longer than ``step_timeout_s`` (``startup_timeout_s`` for the first) ends
+  the node with an error naming the missing topics.
+- realtime: a wall-clock timer at ``rate_hz`` runs a step with the newest inputs; an input that
+  has not brought a new sample since the last step is held and counted as a miss
+  (``~/input_misses``, std_msgs/UInt64, and a throttled warning).
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import UInt64
+
+from ..core.params import ParameterError, TimingParams
+from ..wire import JointStateLayout, WireError
+from .params import ParameterBinding
+
+NAMESPACE = 'drill'
+
+# Twin topics: reliable, and transient-local so that a node started late still gets step 0.
+TWIN_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Observers (monitor, recorder) that must not lose a sample while they lag behind the twin.
+OBSERVER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Operator input (``ros2 topic pub`` defaults): reliable, volatile.
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
+
+
+class NodeExit(Exception):
+    """Ends a node's loop with an exit code and a message."""
+
+    def __init__(self, code: int, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def step_of(sec: int, nanosec: int, period_ns: int) -> int:
+    """Step index of a header stamp (stamps are k * period_ns exactly)."""
+    return (sec * 1_000_000_000 + nanosec + period_ns // 2) // period_ns
+
+
+@dataclass
+class Input:
+    """One subscribed topic: the samples by step (lockstep) and the newest one (realtime)."""
+
+    topic: str
+    by_step: dict[int, Any]
+    newest: Any = None
+    newest_step: int = -1
+    used_step: int = -1
+    misses: int = 0
+
+
+class TwinNode(Node):
+    """Base of the plant, top_drive, friction_compensator and controller nodes."""
+
+    def __init__(self, name: str, records: Sequence[type], **kwargs: Any) -> None:
+        kwargs.setdefault('namespace', NAMESPACE)
+        super().__init__(name, **kwargs)
+        self.binding = ParameterBinding(self, [TimingParams, *records])
+        recs = self.binding.load()   # raises ParameterError for a bad start-up value
+        self.timing: TimingParams = recs[TimingParams]
+        self.binding.on_change = self.on_parameters_changed
+        self.period_ns = self.timing.period_ns
+        self.lockstep = self.timing.clock_mode == 'lockstep'
+        self.last_step = self.timing.steps if self.timing.duration_s > 0 else None
+        self.inputs: list[Input] = []
+        self.clock_input: Input | None = None   # realtime: whose sample time output stamps follow
+        self.publishers_: list[Any] = []
+        self.step = 0              # the step whose output is published next
+        self.last_progress = time.monotonic()
+        self.finished = False
+        self.error: NodeExit | None = None
+        self._misses_pub = None
+        self._reported_misses = -1
+
+    # --- set-up helpers for subclasses
+
+    def add_input(self, topic: str, reading: Any) -> Input:
+        """Subscribe (raw bytes) to ``topic`` and keep the number ``reading`` takes from it."""
+        port = Input(topic=self.resolve_topic_name(topic), by_step={})
+        period = self.period_ns
+
+        def on_message(data: bytes) -> None:
+            try:
+                sec, nanosec, value = reading.read(data)
+            except WireError as exc:
+                self.get_logger().warning(f'{port.topic}: message ignored: {exc}', throttle_duration_sec=5.0)
+                return
+            k = step_of(sec, nanosec, period)
+            port.newest = value
+            if k > port.newest_step:
+                port.newest_step = k
+            if self.lockstep:
+                port.by_step[k] = value
+                self._advance_lockstep()
+
+        self.create_subscription(JointState, topic, on_message, TWIN_QOS, raw=True)
+        self.inputs.append(port)
+        return port
+
+    def add_output(self, topic: str, layout: JointStateLayout) -> Callable[[int, Sequence[float]], None]:
+        """A publisher of ``layout`` messages; returns publish(step, values)."""
+        pub = self.create_publisher(JointState, topic, TWIN_QOS)
+        self.publishers_.append(pub)
+        period = self.period_ns
+
+        def publish(step: int, values: Sequence[float]) -> None:
+            sec, nanosec = divmod(step * period, 1_000_000_000)
+            pub.publish(layout.encode(sec, nanosec, values))
+
+        return publish
+
+    # --- what subclasses provide
+
+    def publish_step(self, step: int, inputs: list[Any] | None) -> None:
+        """Publish the output of ``step``; ``inputs`` holds one value per input (None at step 0)."""
+        raise NotImplementedError
+
+    def on_parameters_changed(self, records: dict[type, Any]) -> None:
+        """Called after an accepted runtime parameter change."""
+
+    # --- running
+
+    def start(self) -> None:
+        """Publish step 0 and, in realtime, start the timer."""
+        self.publish_step(0, None)
+        self.step = 1
+        self.last_progress = time.monotonic()
+        if not self.lockstep:
+            self._misses_pub = self.create_publisher(UInt64, '~/input_misses', TWIN_QOS)
+            self.create_timer(self.period_ns * 1e-9, self._realtime_tick)
+            self.create_timer(1.0, self._report_misses)
+        else:
+            self._advance_lockstep()
+
+    def _advance_lockstep(self) -> None:
+        while not self.finished and self.error is None:
+            prev = self.step - 1
+            if prev < 0 or any(prev not in p.by_step for p in self.inputs):
+                return
+            values = [p.by_step.pop(prev) for p in self.inputs]
+            for p in self.inputs:   # drop anything older than what we just used
+                for k in [k for k in p.by_step if k < prev]:
+                    del p.by_step[k]
+            self._run_step(values)
+
+    def _realtime_tick(self) -> None:
+        if self.finished or self.error is not None:
+            return
+        for p in self.inputs:
+            if p.newest_step <= p.used_step:
+                p.misses += 1
+            p.used_step = p.newest_step
+        if self.clock_input is not None and self.clock_input.newest_step >= 0:
+            self.step = self.clock_input.newest_step + 1   # stamp with the plant's sample time
+        if any(p.newest is None for p in self.inputs):
+            self.publish_step(self.step, None)   # nothing heard yet: keep the initial output
+            self.step += 1
+            return
+        self._run_step([p.newest for p in self.inputs])
+
+    def _run_step(self, values: list[Any]) -> None:
+        try:
+            self.publish_step(self.step, values)
+        except NodeExit as exc:
+            self.error = exc
+            return
+        self.step += 1
+        self.last_progress = time.monotonic()
+        if self.last_step is not None and self.step > self.last_step:
+            self.finished = True
+
+    def _report_misses(self) -> None:
+        total = sum(p.misses for p in self.inputs)
+        if total != self._reported_misses:
+            self._misses_pub.publish(UInt64(data=total))
+            if total > 0 and self._reported_misses >= 0:
+                detail = ', '.join(f'{p.topic}: {p.misses}' for p in self.inputs if p.misses)
+                self.get_logger().warning(f'inputs held for lack of a fresh sample: {detail}')
+            self._reported_misses = total
+
+    def missing_topics(self) -> list[str]:
+        prev = self.step - 1
+        return [p.topic for p in self.inputs if prev not in p.by_step]
+
+    def check_timeout(self) -> None:
+        if not self.lockstep or self.finished:
+            return
+        limit = self.timing.startup_timeout_s if self.step <= 1 else self.timing.step_timeout_s
+        if time.monotonic() - self.last_progress > limit:
+            raise NodeExit(EXIT_TIMEOUT, (
+                f'lockstep step {self.step} timed out after {limit:g} s waiting for step {self.step - 1} on '
+                f"{', '.join(self.missing_topics())}"))
+
+    def flush(self, timeout_s: float = 2.0) -> None:
+        """Wait (bounded) until every subscriber acknowledged what this node published."""
+        from rclpy.duration import Duration
+        for pub in self.publishers_:
+            pub.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
+
+
+def make_executor(context: Any = None) -> Any:
+    """EventsExecutor (about 15 us a callback here, against 200 us), driven with spin_once."""
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    except ImportError:  # pragma: no cover
+        return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
+def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) -> int:
+    """Create, start and spin one twin node until it finishes, fails or is stopped; returns an exit code."""
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = {'signal': None}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop['signal'] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node = None
+    code = EXIT_OK
+    try:
+        try:
+            node = factory()
+        except ParameterError as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return EXIT_BAD_PARAMETER
+        except (rclpy.exceptions.InvalidParameterValueException,
+                rclpy.exceptions.InvalidParameterTypeException) as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return EXIT_BAD_PARAMETER
+        executor = make_executor()
+        executor.add_node(node)
+        node.start()
+        while stop['signal'] is None and not node.finished and node.error is None:
+            executor.spin_once(timeout_sec=0.05)
+            node.check_timeout()
+        if node.error is not None:
+            raise node.error
+        if node.finished:
+            node.flush()
+    except NodeExit as exc:
+        if node is not None:
+            node.get_logger().error(str(exc))
+        else:
+            print(f'error: {exc}', file=sys.stderr)
+        code = exc.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,41 @@
+"""plant node: the drillstring (Eqs. 1-2). Publishes joint_states and, in lockstep, /clock."""
+from __future__ import annotations
+
+from typing import Any
+
+from builtin_interfaces.msg import Time
+from rosgraph_msgs.msg import Clock
+
+from ..core.config import NODE_RECORDS
+from ..core.params import DrillstringParams, FrictionParams, InitialState
+from ..core.twin import NonFiniteStateError, Plant
+from .base import EXIT_ERROR, TWIN_QOS, NodeExit, TwinNode, run_node
+from .messages import DELIVERED, JOINT_STATES
+
+
+class PlantNode(TwinNode):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('plant', NODE_RECORDS['plant'], **kwargs)
+        r = self.binding.records
+        self.plant = Plant(r[DrillstringParams], r[FrictionParams], r[InitialState], self.timing.dt)
+        self.add_input('top_drive/state', DELIVERED)
+        self.publish_joint_states = self.add_output('joint_states', JOINT_STATES)
+        self.clock_pub = self.create_publisher(Clock, '/clock', TWIN_QOS) if self.lockstep else None
+
+    def publish_step(self, step: int, inputs: list[Any] | None) -> None:
+        try:
+            s = self.plant.sample() if inputs is None else self.plant.step(inputs[0])
+        except NonFiniteStateError as exc:
+            raise NodeExit(EXIT_ERROR, f'step {step}: {exc}; stopping the run') from None
+        self.publish_joint_states(step, (s.phi2, s.phi1, s.omega2, s.omega1, s.t2, s.t_lob))
+        if self.clock_pub is not None:
+            sec, nanosec = divmod(step * self.period_ns, 1_000_000_000)
+            self.clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

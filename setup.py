@@ -1,0 +1,34 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'drill_twin'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='drill_twin developers',
+    maintainer_email='drill-twin@example.com',
+    description='Digital twin of a rotary drilling rig (stick-slip) on ROS 2 Jazzy',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'plant = drill_twin.nodes.plant:main',
+            'top_drive = drill_twin.nodes.top_drive:main',
+            'friction_compensator = drill_twin.nodes.friction_compensator:main',
+            'controller = drill_twin.nodes.controller:main',
+            'drill-twin = drill_twin.cli:main',
+        ],
+    },
+)
