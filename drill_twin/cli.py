@@ -77,8 +77,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     if result.summary is not None:
         for line in result.summary.lines():
             print('  ' + line)
-    print(f'  wall time        {result.wall_s:.2f} s (real-time factor {result.real_time_factor:.1f}x, '
-          'including start-up)')
+    print(f'  wall time        {result.wall_s:.2f} s in all; the loop ran at {result.real_time_factor:.1f}x '
+          'real time (start-up excluded)')
     _write_csv(run_dir / 'joint_states.csv', result.samples, records)
     return result.exit_code
 

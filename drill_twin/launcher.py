@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from .core.config import NODES, Scenario, ros_parameter_file, with_timing
-from .core.params import TimingParams
+from .core.params import StartGateParams, TimingParams
 from .core.summary import RunSummary, summarize
 
 STOP_GRACE_S = 1.5
@@ -35,13 +35,16 @@ class RunResult:
     exit_code: int
     samples: np.ndarray           # joint_states rows: step, phi2, phi1, omega2, omega1, T2, T_lob
     summary: RunSummary | None
-    wall_s: float
+    wall_s: float                 # launcher start to end, start-up and shutdown included
     sim_s: float
+    loop_wall_s: float            # wall time between the first and the last sample the monitor saw
+    loop_sim_s: float             # simulated time between them
     messages: list[str] = field(default_factory=list)
 
     @property
     def real_time_factor(self) -> float:
-        return self.sim_s / self.wall_s if self.wall_s > 0 else float('nan')
+        """Simulated time per wall time of the loop (start-up excluded)."""
+        return self.loop_sim_s / self.loop_wall_s if self.loop_wall_s > 0 else float('nan')
 
 
 def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
@@ -66,7 +69,11 @@ class _Monitor:
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node('launcher_monitor', namespace=namespace, context=self.context)
         self.rows: dict[int, tuple[float, ...]] = {}
+        self.arrivals: list[tuple[float, int]] = []   # (monotonic receive time, step)
         self.newest = -1
+        self.first_wall: float | None = None   # monotonic time of the first sample received
+        self.first_step = 0
+        self.newest_wall: float | None = None
 
         def on_joint_states(data: bytes) -> None:
             fields = JOINT_STATES.decode(data)
@@ -75,7 +82,12 @@ class _Monitor:
                 fields = (m.sec, m.nanosec, *m.position, *m.velocity, *m.effort)
             k = step_of(fields[0], fields[1], period_ns)
             self.rows[k] = (k, *fields[2:])
-            self.newest = max(self.newest, k)
+            now = time.monotonic()
+            self.arrivals.append((now, k))
+            if self.first_wall is None:
+                self.first_step, self.first_wall = k, now
+            if k > self.newest:
+                self.newest, self.newest_wall = k, now
 
         self.node.create_subscription(JointState, 'joint_states', on_joint_states, OBSERVER_QOS, raw=True)
         self.executor = make_executor(self.context)
@@ -106,6 +118,10 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                  stop_requested: Callable[[], bool] | None = None) -> RunResult:
     """Run the four nodes on ``records`` until the scenario's duration has been simulated."""
     records = with_timing(records, duration_s=scenario.duration_s)
+    observers = 1 + sum(1 for _ in extra_processes or [])   # the monitor here, plus e.g. a recorder
+    plant = dict(records['plant'])
+    plant[StartGateParams] = StartGateParams(joint_states_subscribers=3 + observers)
+    records = {**records, 'plant': plant}
     timing: TimingParams = records['plant'][TimingParams]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
@@ -165,6 +181,7 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
         _stop_all(procs)
         wall = time.monotonic() - t0
         samples = monitor.samples()
+        loop_wall, loop_steps = _steady_span(monitor.arrivals)
         monitor.close()
         for s, handler in previous.items():
             signal.signal(s, handler)
@@ -172,11 +189,29 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
         if p.returncode not in (0, None) and name not in {m.split(' ')[0] for m in messages}:
             messages.append(f'{name} exited with {_describe(p.returncode)}: {_last_error(logs[name])}')
             code = code or 1
-    if code == 0 and (len(samples) != last_step + 1):
-        messages.append(f'joint_states: received {len(samples)} of {last_step + 1} steps')
-        code = 1
+    if code == 0 and len(samples) != last_step + 1:
+        if timing.clock_mode == 'lockstep':
+            messages.append(f'joint_states: received {len(samples)} of {last_step + 1} steps')
+            code = 1
+        else:
+            messages.append(f'joint_states: saw {len(samples)} of {last_step + 1} samples (realtime: the monitor '
+                            'misses what was published before it connected)')
     summary = summarize(samples[:, 0] * timing.dt, samples[:, 4], samples[:, 3]) if len(samples) else None
-    return RunResult(code, samples, summary, wall, (samples[-1, 0] * timing.dt) if len(samples) else 0.0, messages)
+    sim = (samples[-1, 0] * timing.dt) if len(samples) else 0.0
+    return RunResult(code, samples, summary, wall, sim, loop_wall, loop_steps * timing.dt, messages)
+
+
+def _steady_span(arrivals: list[tuple[float, int]], skip_s: float = 0.5) -> tuple[float, int]:
+    """(wall seconds, steps) between the first sample that arrived ``skip_s`` after the first one
+    (past any burst of history a late subscriber is sent) and the newest sample."""
+    if len(arrivals) < 2:
+        return 0.0, 0
+    t_first = arrivals[0][0]
+    start = next(((t, k) for t, k in arrivals if t - t_first >= skip_s), arrivals[0])
+    end = max(arrivals, key=lambda a: a[1])
+    if end[0] - start[0] < skip_s:   # a short run: use all of it
+        start = arrivals[0]
+    return end[0] - start[0], end[1] - start[1]
 
 
 def _describe(rc: int) -> str:

@@ -26,11 +26,11 @@ from typing import Any, Mapping
 import yaml
 
 from .params import (ControllerParams, DriveParams, DrillstringParams, FrictionParams, InitialState,
-                     ParameterError, SetpointParams, TimingParams, from_mapping)
+                     ParameterError, SetpointParams, StartGateParams, TimingParams, from_mapping)
 from .twin import TwinConfig
 
 NODE_RECORDS: dict[str, tuple[type, ...]] = {
-    'plant': (DrillstringParams, FrictionParams, InitialState),
+    'plant': (DrillstringParams, FrictionParams, InitialState, StartGateParams),
     'top_drive': (DriveParams,),
     'friction_compensator': (FrictionParams,),
     'controller': (ControllerParams, SetpointParams),

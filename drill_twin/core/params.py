@@ -13,7 +13,7 @@ from typing import Any, Mapping
 __all__ = [
     'Spec', 'ParameterError', 'spec_of', 'validate_value', 'from_mapping',
     'DrillstringParams', 'FrictionParams', 'InitialState', 'DriveParams',
-    'ControllerParams', 'TimingParams', 'CLOCK_MODES', 'CONTROLLER_MODES',
+    'ControllerParams', 'TimingParams', 'StartGateParams', 'CLOCK_MODES', 'CONTROLLER_MODES',
     'ERROR_SIGNS', 'INTERPOLATIONS',
 ]
 
@@ -146,6 +146,15 @@ class InitialState:
     omega1_0: float = _p(0.0, 'rad/s', 'initial bit speed Omega1', 'seed: rig at rest')
     phi_0: float = _p(0.0, 'rad', 'initial twist phi = phi2 - phi1', 'seed: rig at rest')
     omega2_0: float = _p(0.0, 'rad/s', 'initial table speed Omega2', 'seed: rig at rest')
+
+
+@dataclass(frozen=True)
+class StartGateParams:
+    """Lockstep start barrier of the plant, so that observers see a run from its first step."""
+
+    joint_states_subscribers: int = _p(0, '-', 'lockstep: hold step 1 until joint_states has this many '
+                                       'subscribers (the launcher counts the twin nodes and its observers)',
+                                       'chosen', min=0, max=1000)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,8 @@ from .params import ParameterBinding
 
 NAMESPACE = 'drill'
 
-# Twin topics: reliable, and transient-local so that a node started late still gets step 0.
+# Twin topics: reliable, and transient-local so that a node or observer started late still gets
+# step 0 and the last 1000 samples (10 s at 100 Hz).
 TWIN_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Observers (monitor, recorder) that must not lose a sample while they lag behind the twin.
@@ -89,6 +90,7 @@ class TwinNode(Node):
         self.step = 0              # the step whose output is published next
         self.last_progress = time.monotonic()
         self.finished = False
+        self.first_step_wall = time.monotonic()
         self.error: NodeExit | None = None
         self._misses_pub = None
         self._reported_misses = -1
@@ -141,6 +143,20 @@ class TwinNode(Node):
 
     # --- running
 
+    def wait_for_first_samples(self, spin_once: Callable[[float], None]) -> None:
+        """Realtime: after step 0, wait (up to startup_timeout_s) for one sample on every input.
+
+        Every node publishes its step 0 before waiting, so this cannot deadlock; it lines the
+        nodes' clocks up at start instead of counting misses while the peers are still starting.
+        """
+        end = time.monotonic() + self.timing.startup_timeout_s
+        while time.monotonic() < end:
+            missing = [p.topic for p in self.inputs if p.newest is None]
+            if not missing:
+                return
+            spin_once(0.05)
+        self.get_logger().warning(f"no sample yet on {', '.join(missing)}; starting and holding those inputs")
+
     def start(self) -> None:
         """Publish step 0 and, in realtime, start the timer."""
         self.publish_step(0, None)
@@ -148,12 +164,42 @@ class TwinNode(Node):
         self.last_progress = time.monotonic()
         if not self.lockstep:
             self._misses_pub = self.create_publisher(UInt64, '~/input_misses', TWIN_QOS)
-            self.create_timer(self.period_ns * 1e-9, self._realtime_tick)
             self.create_timer(1.0, self._report_misses)
+            self.overruns = 0
+            self.restart_clock()
         else:
             self._advance_lockstep()
 
+    def restart_clock(self) -> None:
+        self._t0 = time.monotonic()
+        self._ticks = 0
+        for p in self.inputs:
+            p.used_step = p.newest_step
+
+    def seconds_to_next_tick(self) -> float:
+        """Realtime: run every tick that is due (absolute deadlines, no drift); time until the next."""
+        period = self.period_ns * 1e-9
+        now = time.monotonic()
+        due = self._t0 + (self._ticks + 1) * period
+        if now >= due:
+            if now - due > 2 * period:   # fell behind by more than two periods: do not burst, re-anchor
+                self.overruns += 1
+                self._t0, self._ticks = now - period, 0
+            self._ticks += 1
+            self._realtime_tick()
+            due = self._t0 + (self._ticks + 1) * period
+        return max(0.0, due - time.monotonic())
+
+    def start_gate_open(self) -> bool:
+        """Lockstep: may step 1 run? (The plant holds it for its observers.)"""
+        return True
+
+    def start_gate_waiting_for(self) -> str:
+        return ''
+
     def _advance_lockstep(self) -> None:
+        if self.step == 1 and not self.start_gate_open():
+            return
         while not self.finished and self.error is None:
             prev = self.step - 1
             if prev < 0 or any(prev not in p.by_step for p in self.inputs):
@@ -187,8 +233,14 @@ class TwinNode(Node):
             return
         self.step += 1
         self.last_progress = time.monotonic()
+        if self.step == 2:
+            self.first_step_wall = self.last_progress
         if self.last_step is not None and self.step > self.last_step:
             self.finished = True
+            loop = self.last_progress - self.first_step_wall
+            self.get_logger().info(
+                f'finished {self.last_step} steps; steps 1..{self.last_step} took {loop:.3f} s wall '
+                f'({(self.last_step - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)')
 
     def _report_misses(self) -> None:
         total = sum(p.misses for p in self.inputs)
@@ -208,6 +260,9 @@ class TwinNode(Node):
             return
         limit = self.timing.startup_timeout_s if self.step <= 1 else self.timing.step_timeout_s
         if time.monotonic() - self.last_progress > limit:
+            if self.step == 1 and not self.start_gate_open():
+                raise NodeExit(EXIT_TIMEOUT, f'lockstep start timed out after {limit:g} s waiting for '
+                               f'{self.start_gate_waiting_for()}')
             raise NodeExit(EXIT_TIMEOUT, (
                 f'lockstep step {self.step} timed out after {limit:g} s waiting for step {self.step - 1} on '
                 f"{', '.join(self.missing_topics())}"))
@@ -253,9 +308,17 @@ def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) ->
         executor = make_executor()
         executor.add_node(node)
         node.start()
+        if not node.lockstep:
+            node.wait_for_first_samples(lambda t: executor.spin_once(timeout_sec=t))
+            node.restart_clock()
         while stop['signal'] is None and not node.finished and node.error is None:
-            executor.spin_once(timeout_sec=0.05)
-            node.check_timeout()
+            if node.lockstep:
+                executor.spin_once(timeout_sec=0.05)
+                if node.step == 1:
+                    node._advance_lockstep()   # the start gate opens without a message arriving
+                node.check_timeout()
+            else:
+                executor.spin_once(timeout_sec=min(0.05, node.seconds_to_next_tick()))
         if node.error is not None:
             raise node.error
         if node.finished:

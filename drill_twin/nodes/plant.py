@@ -7,7 +7,7 @@ from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
 from ..core.config import NODE_RECORDS
-from ..core.params import DrillstringParams, FrictionParams, InitialState
+from ..core.params import DrillstringParams, FrictionParams, InitialState, StartGateParams
 from ..core.twin import NonFiniteStateError, Plant
 from .base import EXIT_ERROR, TWIN_QOS, NodeExit, TwinNode, run_node
 from .messages import DELIVERED, JOINT_STATES
@@ -20,7 +20,16 @@ class PlantNode(TwinNode):
         self.plant = Plant(r[DrillstringParams], r[FrictionParams], r[InitialState], self.timing.dt)
         self.add_input('top_drive/state', DELIVERED)
         self.publish_joint_states = self.add_output('joint_states', JOINT_STATES)
+        self.joint_states_pub = self.publishers_[-1]
+        self.gate_subscribers = r[StartGateParams].joint_states_subscribers
         self.clock_pub = self.create_publisher(Clock, '/clock', TWIN_QOS) if self.lockstep else None
+
+    def start_gate_open(self) -> bool:
+        return self.joint_states_pub.get_subscription_count() >= self.gate_subscribers
+
+    def start_gate_waiting_for(self) -> str:
+        return (f'{self.gate_subscribers} subscribers on {self.joint_states_pub.topic_name} '
+                f'(joint_states_subscribers; {self.joint_states_pub.get_subscription_count()} matched)')
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
         try:
