@@ -152,7 +152,7 @@ class InitialState:
 class StartGateParams:
     """Lockstep start barrier of the plant, so that observers see a run from its first step."""
 
-    joint_states_subscribers: int = _p(0, '-', 'lockstep: hold step 1 until joint_states has this many '
+    joint_states_subscribers: int = _p(0, '-', 'lockstep: hold step 0 until joint_states has this many '
                                        'subscribers (the launcher counts the twin nodes and its observers)',
                                        'chosen', min=0, max=1000)
 

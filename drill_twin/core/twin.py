@@ -169,6 +169,15 @@ class TopDrive:
         return self.torque
 
 
+def warm_up() -> None:
+    """Load (or compile) every kernel now, so that no step pays for it later (numba: ~0.1-0.5 s)."""
+    d, f = DrillstringParams(), FrictionParams()
+    Plant(d, f, InitialState(), 0.01).step(0.0)
+    FrictionCompensator(f).step(0.0)
+    Controller(ControllerParams(), SetpointParams(), 0.01).step(0.0, 0.0, 0.0)
+    TopDrive(DriveParams(), 0.01).step(0.0, 0.0)
+
+
 # --- the monolithic runner
 
 

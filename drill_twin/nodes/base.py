@@ -27,6 +27,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt64
 
 from ..core.params import ParameterError, TimingParams
+from ..core.twin import warm_up
 from ..wire import JointStateLayout, WireError
 from .params import ParameterBinding
 
@@ -43,6 +44,7 @@ OBSERVER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=Reliabilit
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
+MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
 
 
@@ -77,6 +79,7 @@ class TwinNode(Node):
     def __init__(self, name: str, records: Sequence[type], **kwargs: Any) -> None:
         kwargs.setdefault('namespace', NAMESPACE)
         super().__init__(name, **kwargs)
+        warm_up()   # no kernel loading once the clock runs
         self.binding = ParameterBinding(self, [TimingParams, *records])
         recs = self.binding.load()   # raises ParameterError for a bad start-up value
         self.timing: TimingParams = recs[TimingParams]
@@ -143,26 +146,30 @@ class TwinNode(Node):
 
     # --- running
 
-    def wait_for_first_samples(self, spin_once: Callable[[float], None]) -> None:
-        """Realtime: after step 0, wait (up to startup_timeout_s) for one sample on every input.
-
-        Every node publishes its step 0 before waiting, so this cannot deadlock; it lines the
-        nodes' clocks up at start instead of counting misses while the peers are still starting.
-        """
+    def wait_until(self, condition: Callable[[], bool], what: Callable[[], str],
+                   spin_once: Callable[[float], None], stopped: Callable[[], bool]) -> None:
+        """Realtime start-up: spin until ``condition`` holds, at most startup_timeout_s, then go on anyway."""
         end = time.monotonic() + self.timing.startup_timeout_s
-        while time.monotonic() < end:
-            missing = [p.topic for p in self.inputs if p.newest is None]
-            if not missing:
+        while not condition():
+            if stopped():
+                return
+            if time.monotonic() > end:
+                self.get_logger().warning(f'starting without {what()}')
                 return
             spin_once(0.05)
-        self.get_logger().warning(f"no sample yet on {', '.join(missing)}; starting and holding those inputs")
+
+    def has_all_first_samples(self) -> bool:
+        return all(p.newest is not None for p in self.inputs)
+
+    def missing_first_samples(self) -> str:
+        missing = [p.topic for p in self.inputs if p.newest is None]
+        return f"a sample on {', '.join(missing)} (holding those inputs)"
 
     def start(self) -> None:
-        """Publish step 0 and, in realtime, start the timer."""
-        self.publish_step(0, None)
-        self.step = 1
+        """Publish step 0 (in lockstep once the start gate is open) and, in realtime, start the clock."""
         self.last_progress = time.monotonic()
         if not self.lockstep:
+            self._publish_initial()
             self._misses_pub = self.create_publisher(UInt64, '~/input_misses', TWIN_QOS)
             self.create_timer(1.0, self._report_misses)
             self.overruns = 0
@@ -170,11 +177,9 @@ class TwinNode(Node):
         else:
             self._advance_lockstep()
 
-    def restart_clock(self) -> None:
-        self._t0 = time.monotonic()
-        self._ticks = 0
-        for p in self.inputs:
-            p.used_step = p.newest_step
+    def _publish_initial(self) -> None:
+        self.publish_step(0, None)
+        self.step = 1
 
     def seconds_to_next_tick(self) -> float:
         """Realtime: run every tick that is due (absolute deadlines, no drift); time until the next."""
@@ -182,13 +187,21 @@ class TwinNode(Node):
         now = time.monotonic()
         due = self._t0 + (self._ticks + 1) * period
         if now >= due:
-            if now - due > 2 * period:   # fell behind by more than two periods: do not burst, re-anchor
+            if now - due > MAX_CATCH_UP_S:   # far behind: re-anchor rather than burst
                 self.overruns += 1
+                self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; restarting the clock',
+                                          throttle_duration_sec=5.0)
                 self._t0, self._ticks = now - period, 0
-            self._ticks += 1
+            self._ticks += 1   # a short lag is caught up tick by tick, so the mean rate stays rate_hz
             self._realtime_tick()
             due = self._t0 + (self._ticks + 1) * period
         return max(0.0, due - time.monotonic())
+
+    def restart_clock(self) -> None:
+        self._t0 = time.monotonic()
+        self._ticks = 0
+        for p in self.inputs:
+            p.used_step = p.newest_step
 
     def start_gate_open(self) -> bool:
         """Lockstep: may step 1 run? (The plant holds it for its observers.)"""
@@ -198,8 +211,10 @@ class TwinNode(Node):
         return ''
 
     def _advance_lockstep(self) -> None:
-        if self.step == 1 and not self.start_gate_open():
-            return
+        if self.step == 0:
+            if not self.start_gate_open():
+                return
+            self._publish_initial()
         while not self.finished and self.error is None:
             prev = self.step - 1
             if prev < 0 or any(prev not in p.by_step for p in self.inputs):
@@ -238,9 +253,11 @@ class TwinNode(Node):
         if self.last_step is not None and self.step > self.last_step:
             self.finished = True
             loop = self.last_progress - self.first_step_wall
+            misses = sum(p.misses for p in self.inputs)
             self.get_logger().info(
                 f'finished {self.last_step} steps; steps 1..{self.last_step} took {loop:.3f} s wall '
-                f'({(self.last_step - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)')
+                f'({(self.last_step - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)'
+                + ('' if self.lockstep else f'; {misses} inputs held, {self.overruns} overruns'))
 
     def _report_misses(self) -> None:
         total = sum(p.misses for p in self.inputs)
@@ -259,8 +276,10 @@ class TwinNode(Node):
         if not self.lockstep or self.finished:
             return
         limit = self.timing.startup_timeout_s if self.step <= 1 else self.timing.step_timeout_s
+        if self.step == 0:
+            limit = self.timing.startup_timeout_s
         if time.monotonic() - self.last_progress > limit:
-            if self.step == 1 and not self.start_gate_open():
+            if self.step == 0 and not self.start_gate_open():
                 raise NodeExit(EXIT_TIMEOUT, f'lockstep start timed out after {limit:g} s waiting for '
                                f'{self.start_gate_waiting_for()}')
             raise NodeExit(EXIT_TIMEOUT, (
@@ -307,14 +326,21 @@ def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) ->
             return EXIT_BAD_PARAMETER
         executor = make_executor()
         executor.add_node(node)
-        node.start()
-        if not node.lockstep:
-            node.wait_for_first_samples(lambda t: executor.spin_once(timeout_sec=t))
+        if node.lockstep:
+            node.start()
+        else:
+            # realtime start-up: observers first, then step 0 for everyone, then the clocks together;
+            # every node publishes step 0 before it waits for its peers' samples, so none deadlocks
+            spin = lambda t: executor.spin_once(timeout_sec=t)  # noqa: E731
+            stopped = lambda: stop['signal'] is not None  # noqa: E731
+            node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
+            node.start()
+            node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
             node.restart_clock()
         while stop['signal'] is None and not node.finished and node.error is None:
             if node.lockstep:
                 executor.spin_once(timeout_sec=0.05)
-                if node.step == 1:
+                if node.step == 0:
                     node._advance_lockstep()   # the start gate opens without a message arriving
                 node.check_timeout()
             else:

@@ -1,7 +1,6 @@
 """ROS parameters declared from the core's parameter records (one Spec, one range)."""
 from __future__ import annotations
 
-import sys
 from dataclasses import fields
 from typing import Any, Callable, Sequence
 
@@ -24,10 +23,10 @@ def descriptor(name: str, f: Any) -> ParameterDescriptor:
         additional_constraints=f"allowed: {spec.allowed()}; "
                                f"{'changeable while running' if spec.runtime else 'read at start-up only'}",
         read_only=False)
-    if isinstance(f.default, float) and spec.choices is None:
-        lo = -sys.float_info.max if spec.min is None else spec.min
-        hi = sys.float_info.max if spec.max is None else spec.max
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    if isinstance(f.default, float) and spec.min is not None and spec.max is not None:
+        # one-sided and open ranges are stated in additional_constraints and checked by the
+        # on-set callback, whose message names the range in the parameter's units
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.min), to_value=float(spec.max), step=0.0)]
     return d
 
 

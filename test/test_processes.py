@@ -1,0 +1,202 @@
+"""The twin as separate processes: lockstep equals the monolithic loop, realtime keeps its rate,
+stops are clean, a dead peer ends the run, bad input starts nothing."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import BIN, ROOT
+from drill_twin.core.config import load_scenario, resolve, twin_config, with_timing
+from drill_twin.core.twin import run_monolithic
+from drill_twin.launcher import run_scenario
+
+CONFIG = ROOT / 'config' / 'twin.yaml'
+DRILL_TWIN = [str(BIN / 'drill-twin')]
+
+
+def scenario_file(tmp_path: Path, body: str, name: str = 'scenario') -> Path:
+    p = tmp_path / f'{name}.yaml'
+    p.write_text(f'scenario:\n  name: {name}\n' + body)
+    return p
+
+
+def launch(tmp_path: Path, body: str, name: str = 'run'):
+    s = load_scenario(scenario_file(tmp_path, body, name))
+    records = resolve(CONFIG, s)
+    return s, records, run_scenario(s, records, tmp_path / name)
+
+
+@pytest.mark.parametrize('rate_hz, seconds', [(100.0, 12.0), (1000.0, 2.0)])
+def test_lockstep_four_processes_reproduce_the_monolithic_loop(tmp_path, ros_domain, rate_hz, seconds):
+    body = (f'  duration_s: {seconds}\n  clock_mode: lockstep\n  rate_hz: {rate_hz}\n'
+            '  setpoint: {times: [0.0, 2.0], values: [0.0, 2.0], interpolation: linear}\n')
+    s, records, first = launch(tmp_path, body, 'first')
+    assert first.exit_code == 0, first.messages
+    steps = int(round(seconds * rate_hz))
+    assert len(first.samples) == steps + 1
+    np.testing.assert_array_equal(first.samples[:, 0], np.arange(steps + 1))
+    ref = run_monolithic(twin_config(with_timing(records, duration_s=seconds)))
+    # joint_states: position [phi2, phi1], velocity [Omega2, Omega1], effort [T2, T_lob]
+    mono = np.column_stack([ref.phi2, ref.phi1, ref.omega2, ref.omega1, ref.t2_applied, ref.t_lob])
+    assert np.abs(first.samples[:, 4] - ref.omega1).max() <= 1e-9
+    assert np.abs(first.samples[:, 1:] - mono).max() <= 1e-9
+    if rate_hz == 100.0:
+        assert ref.omega1[ref.t > 4.0].min() < 0.1     # the run went through the stiff region
+        _, _, second = launch(tmp_path, body, 'second')
+        assert second.exit_code == 0, second.messages
+        assert second.samples.tobytes() == first.samples.tobytes()   # bit-identical repeat
+
+
+def test_realtime_run_keeps_its_rate(tmp_path, ros_domain):
+    _, _, result = launch(tmp_path, '  duration_s: 5.0\n  clock_mode: realtime\n  rate_hz: 100.0\n')
+    assert result.exit_code == 0, result.messages
+    assert result.loop_wall_s >= 3.0
+    rate = result.loop_sim_s / result.loop_wall_s * 100.0
+    assert abs(rate - 100.0) <= 2.0, f'realtime rate {rate:.2f} Hz'
+
+
+def _start(cmd: list[str], **kw) -> subprocess.Popen:
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
+
+
+def _wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) -> list[str]:
+    lines: list[str] = []
+    end = time.monotonic() + timeout
+    os.set_blocking(proc.stdout.fileno(), False)
+    while time.monotonic() < end:
+        line = proc.stdout.readline()
+        if line:
+            lines.append(line)
+            if needle in line:
+                return lines
+        elif proc.poll() is not None:
+            break
+        else:
+            time.sleep(0.02)
+    raise AssertionError(f'{needle!r} not seen; output so far:\n{"".join(lines)}')
+
+
+def _rest(proc: subprocess.Popen, timeout: float) -> str:
+    os.set_blocking(proc.stdout.fileno(), True)
+    out, _ = proc.communicate(timeout=timeout)
+    return out
+
+
+def _node_pids(marker: str) -> list[int]:
+    pids = []
+    for d in Path('/proc').iterdir():
+        if d.name.isdigit():
+            try:
+                if marker in (d / 'cmdline').read_bytes().decode(errors='replace'):
+                    pids.append(int(d.name))
+            except OSError:
+                pass
+    return pids
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_launcher_stops_cleanly_on_a_signal(tmp_path, ros_domain, sig):
+    path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n', 'long')
+    logs = tmp_path / 'logs'
+    proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)])
+    seen = _wait_for_line(proc, '%),')
+    while not any(' 0.00 /' not in ln and 't =' in ln for ln in seen):   # the loop is running
+        seen += _wait_for_line(proc, '%),')
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    out = _rest(proc, timeout=10.0)
+    assert time.monotonic() - t0 <= 2.0
+    assert proc.returncode == 130
+    assert 'Traceback' not in out
+    for log in (logs / 'long').glob('*.log'):
+        assert 'Traceback' not in log.read_text(), log
+    assert _node_pids(str(logs / 'long')) == []
+
+
+def test_node_started_by_hand_runs_realtime_and_stops_on_sigint(tmp_path, ros_domain):
+    proc = _start([str(BIN / 'controller')])
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from drill_twin.nodes.base import TWIN_QOS
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('probe', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        got = []
+        node.create_subscription(JointState, '/drill/torque_command', got.append, TWIN_QOS)
+        end = time.monotonic() + 60.0
+        while len(got) < 5 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.1)
+        assert len(got) >= 5, 'no torque commands from a controller started with no arguments'
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out = _rest(proc, timeout=10.0)
+    assert time.monotonic() - t0 <= 2.0
+    assert proc.returncode == 0, out
+    assert 'Traceback' not in out
+
+
+def test_killed_peer_times_out_and_fails_the_run(tmp_path, ros_domain):
+    path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n  step_timeout_s: 1.0\n', 'kill')
+    logs = tmp_path / 'logs'
+    proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)])
+    seen = _wait_for_line(proc, '%),')
+    while not any(' 0.00 /' not in ln and 't =' in ln for ln in seen):
+        seen += _wait_for_line(proc, '%),')
+    victims = [p for p in _node_pids(str(logs / 'kill')) if 'controller' in Path(f'/proc/{p}/cmdline').read_text()]
+    assert len(victims) == 1
+    os.kill(victims[0], signal.SIGKILL)
+    out = _rest(proc, timeout=30.0)
+    assert proc.returncode not in (0, None)
+    assert 'controller exited with signal SIGKILL' in out
+    assert 'timed out' in out and '/drill/torque_command' in out
+    assert 'Traceback' not in out
+    assert _node_pids(str(logs / 'kill')) == []
+
+
+def test_bad_scenario_is_refused_before_any_node_starts(tmp_path, ros_domain):
+    path = scenario_file(tmp_path, '  duration_s: 10.0\n  controller: {kp: -2.0}\n', 'bad')
+    logs = tmp_path / 'logs'
+    r = subprocess.run(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2
+    assert str(path) in r.stderr and 'kp=-2.0' in r.stderr
+    assert 'Traceback' not in r.stderr
+    assert not logs.exists()
+
+
+@pytest.mark.parametrize('args, words', [
+    (['-p', 'j1:=-1.0'], ['j1', '(0.0, +inf]']),
+    (['-p', 'rate_hz:=0.0'], ['rate_hz', '1.0', '10000.0']),
+    (['-p', 'clock_mode:=fast'], ['clock_mode', "'lockstep'"]),
+])
+def test_node_refuses_a_bad_start_up_parameter(ros_domain, args, words):
+    r = subprocess.run([str(BIN / 'plant'), '--ros-args', *args], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    for w in words:
+        assert w in r.stderr
+    assert 'Traceback' not in r.stderr
+
+
+def test_node_refuses_nan_from_a_parameter_file(tmp_path, ros_domain):
+    p = tmp_path / 'nan.yaml'
+    p.write_text('/**/plant:\n  ros__parameters:\n    k: .nan\n')
+    r = subprocess.run([str(BIN / 'plant'), '--ros-args', '--params-file', str(p)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and 'k=nan' in r.stderr

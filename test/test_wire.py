@@ -1,0 +1,55 @@
+"""The CDR codec against rclpy's and rosbags' own (independent) JointState decoders."""
+from __future__ import annotations
+
+import pytest
+from rclpy.serialization import deserialize_message
+from rosbags.typesys import Stores, get_typestore
+from sensor_msgs.msg import JointState
+
+from drill_twin.nodes.messages import ARMATURE, FRICTION_ESTIMATE, JOINT_STATES, TORQUE_COMMAND
+from drill_twin.wire import JointStateLayout, WireError, decode_joint_state, encode_joint_state
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+LAYOUTS = [JOINT_STATES, FRICTION_ESTIMATE, TORQUE_COMMAND, ARMATURE,
+           JointStateLayout(['a', 'bb', 'ccc'], (3, 0, 1), frame_id='base_link')]
+
+
+def split(layout, values):
+    out, i = [], 0
+    for c in layout.counts:
+        out.append(list(values[i:i + c]))
+        i += c
+    return out
+
+
+@pytest.mark.parametrize('layout', LAYOUTS, ids=lambda lay: '+'.join(lay.name))
+def test_layout_bytes_decode_in_rclpy_and_rosbags(layout):
+    values = [0.1 * (i + 1) - 3.0 for i in range(sum(layout.counts))]
+    data = layout.encode(123, 456789, values)
+    frame = 'base_link' if 'a' in layout.name else ''
+    assert data == encode_joint_state(123, 456789, frame, layout.name, *split(layout, values))
+    assert layout.decode(data) == (123, 456789, *values)
+    pos, vel, eff = split(layout, values)
+    msg = deserialize_message(data, JointState)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id) == (123, 456789, frame)
+    assert (list(msg.name), list(msg.position), list(msg.velocity), list(msg.effort)) == \
+        (list(layout.name), pos, vel, eff)
+    rb = TYPESTORE.deserialize_cdr(data, 'sensor_msgs/msg/JointState')
+    assert (rb.header.stamp.sec, list(rb.name), list(rb.position), list(rb.velocity), list(rb.effort)) == \
+        (123, list(layout.name), pos, vel, eff)
+    general = decode_joint_state(data)
+    assert (general.name, general.position, general.velocity, general.effort) == \
+        (layout.name, tuple(pos), tuple(vel), tuple(eff))
+
+
+def test_fast_path_declines_other_layouts():
+    other = JointStateLayout(['rotary_tablX', 'bit'], (2, 2, 2)).encode(1, 2, [0.0] * 6)
+    assert JOINT_STATES.decode(other) is None
+    assert decode_joint_state(other).name == ('rotary_tablX', 'bit')
+
+
+@pytest.mark.parametrize('data', [b'', b'\x00\x00\x00\x00' + b'\x00' * 20,
+                                  JOINT_STATES.encode(1, 2, [0.0] * 6)[:-3]])
+def test_malformed_bytes_raise(data):
+    with pytest.raises(WireError):
+        decode_joint_state(data)
