@@ -128,6 +128,11 @@ class JointStateLayout:
         return tuple(fields_[i] for i in self._value_fields)
 
 
+def encode_clock(sec: int, nanosec: int) -> bytes:
+    """Serialized rosgraph_msgs/msg/Clock."""
+    return ENCAPSULATION + struct.pack('<iI', sec, nanosec)
+
+
 def decode_joint_state(data: bytes | memoryview) -> JointSample:
     """Parse serialized sensor_msgs/msg/JointState; raises WireError on malformed bytes."""
     data = bytes(data)

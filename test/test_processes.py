@@ -84,6 +84,14 @@ def _wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) -
     raise AssertionError(f'{needle!r} not seen; output so far:\n{"".join(lines)}')
 
 
+def _wait_until_running(proc: subprocess.Popen) -> None:
+    """Until the launcher reports simulated time past 0 (the loop is running)."""
+    while True:
+        lines = _wait_for_line(proc, '%),')
+        if any('t =' in ln and ' 0.00 /' not in ln for ln in lines):
+            return
+
+
 def _rest(proc: subprocess.Popen, timeout: float) -> str:
     os.set_blocking(proc.stdout.fileno(), True)
     out, _ = proc.communicate(timeout=timeout)
@@ -107,9 +115,11 @@ def test_launcher_stops_cleanly_on_a_signal(tmp_path, ros_domain, sig):
     path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n', 'long')
     logs = tmp_path / 'logs'
     proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)])
-    seen = _wait_for_line(proc, '%),')
-    while not any(' 0.00 /' not in ln and 't =' in ln for ln in seen):   # the loop is running
-        seen += _wait_for_line(proc, '%),')
+    try:
+        _wait_until_running(proc)
+    except BaseException:
+        proc.kill()
+        raise
     t0 = time.monotonic()
     proc.send_signal(sig)
     out = _rest(proc, timeout=10.0)
@@ -121,44 +131,55 @@ def test_launcher_stops_cleanly_on_a_signal(tmp_path, ros_domain, sig):
     assert _node_pids(str(logs / 'long')) == []
 
 
-def test_node_started_by_hand_runs_realtime_and_stops_on_sigint(tmp_path, ros_domain):
-    proc = _start([str(BIN / 'controller')])
+def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_domain):
+    """`ros2 run drill_twin <node>` x4 with no arguments: realtime at 100 Hz until stopped."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
     from drill_twin.nodes.base import TWIN_QOS
+    procs = {n: _start([str(BIN / n)]) for n in ('plant', 'top_drive', 'friction_compensator', 'controller')}
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
         node = rclpy.create_node('probe', context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        got = []
-        node.create_subscription(JointState, '/drill/torque_command', got.append, TWIN_QOS)
+        got: list = []
+        node.create_subscription(JointState, '/drill/joint_states', got.append, TWIN_QOS)
         end = time.monotonic() + 60.0
-        while len(got) < 5 and time.monotonic() < end:
+        while (len(got) < 300 or got[-1].velocity[1] <= 0.0) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.1)
-        assert len(got) >= 5, 'no torque commands from a controller started with no arguments'
+        assert len(got) >= 300, f'{len(got)} joint_states from four nodes started by hand'
+        stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got[-100:]])
+        np.testing.assert_allclose(np.diff(stamps), 0.01, atol=1e-9)   # 100 Hz samples of simulation time
+        assert got[-1].velocity[1] > 0.0                               # the controller spins the bit up
         executor.shutdown()
         node.destroy_node()
+        for name, proc in procs.items():
+            t0 = time.monotonic()
+            proc.send_signal(signal.SIGINT)
+            out = _rest(proc, timeout=10.0)
+            assert time.monotonic() - t0 <= 2.0, name
+            assert proc.returncode == 0, (name, out)
+            assert 'Traceback' not in out, (name, out)
     finally:
         rclpy.try_shutdown(context=context)
-    t0 = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    out = _rest(proc, timeout=10.0)
-    assert time.monotonic() - t0 <= 2.0
-    assert proc.returncode == 0, out
-    assert 'Traceback' not in out
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
 
 
 def test_killed_peer_times_out_and_fails_the_run(tmp_path, ros_domain):
     path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n  step_timeout_s: 1.0\n', 'kill')
     logs = tmp_path / 'logs'
     proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)])
-    seen = _wait_for_line(proc, '%),')
-    while not any(' 0.00 /' not in ln and 't =' in ln for ln in seen):
-        seen += _wait_for_line(proc, '%),')
+    try:
+        _wait_until_running(proc)
+    except BaseException:
+        proc.kill()
+        raise
     victims = [p for p in _node_pids(str(logs / 'kill')) if 'controller' in Path(f'/proc/{p}/cmdline').read_text()]
     assert len(victims) == 1
     os.kill(victims[0], signal.SIGKILL)

@@ -7,7 +7,7 @@ from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
 
 from drill_twin.nodes.messages import ARMATURE, FRICTION_ESTIMATE, JOINT_STATES, TORQUE_COMMAND
-from drill_twin.wire import JointStateLayout, WireError, decode_joint_state, encode_joint_state
+from drill_twin.wire import JointStateLayout, WireError, decode_joint_state, encode_clock, encode_joint_state
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 LAYOUTS = [JOINT_STATES, FRICTION_ESTIMATE, TORQUE_COMMAND, ARMATURE,
@@ -53,3 +53,8 @@ def test_fast_path_declines_other_layouts():
 def test_malformed_bytes_raise(data):
     with pytest.raises(WireError):
         decode_joint_state(data)
+
+
+def test_clock_bytes_decode_in_rosbags():
+    msg = TYPESTORE.deserialize_cdr(encode_clock(61, 990000000), 'rosgraph_msgs/msg/Clock')
+    assert (msg.clock.sec, msg.clock.nanosec) == (61, 990000000)

@@ -13,6 +13,7 @@ and turns the result back into messages. The stepping rule is the core's schedul
 """
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 import time
@@ -326,6 +327,10 @@ def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) ->
             return EXIT_BAD_PARAMETER
         executor = make_executor()
         executor.add_node(node)
+        # the loop makes little cyclic garbage; a full collection every few hundred steps cost ~10 %
+        gc.collect()
+        gc.freeze()
+        gc.set_threshold(50_000, 20, 100)
         if node.lockstep:
             node.start()
         else:

@@ -3,13 +3,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
 from ..core.config import NODE_RECORDS
 from ..core.params import DrillstringParams, FrictionParams, InitialState, StartGateParams
 from ..core.twin import NonFiniteStateError, Plant
 from .base import EXIT_ERROR, TWIN_QOS, NodeExit, TwinNode, run_node
+from ..wire import encode_clock
 from .messages import DELIVERED, JOINT_STATES
 
 
@@ -38,8 +38,7 @@ class PlantNode(TwinNode):
             raise NodeExit(EXIT_ERROR, f'step {step}: {exc}; stopping the run') from None
         self.publish_joint_states(step, (s.phi2, s.phi1, s.omega2, s.omega1, s.t2, s.t_lob))
         if self.clock_pub is not None:
-            sec, nanosec = divmod(step * self.period_ns, 1_000_000_000)
-            self.clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+            self.clock_pub.publish(encode_clock(*divmod(step * self.period_ns, 1_000_000_000)))
 
 
 def main(args: list[str] | None = None) -> int:

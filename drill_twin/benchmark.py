@@ -1,0 +1,111 @@
+"""``drill-twin benchmark``: real-time factors of the paper scenario, three ways.
+
+Numbers, not tests: the README quotes what this prints, with the machine it ran on.
+"""
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from .core.config import load_scenario, resolve, twin_config, with_timing
+from .core.params import TimingParams
+from .core.twin import run_monolithic, warm_up
+
+SCENARIO = 'paper_pi_compensation'
+
+
+def _records():
+    from .cli import default_params_file, scenario_path
+    scenario = load_scenario(scenario_path(SCENARIO))
+    return scenario, resolve(default_params_file(), scenario)
+
+
+def machine() -> str:
+    cpu = ''
+    try:
+        cpu = next(ln.split(':', 1)[1].strip() for ln in Path('/proc/cpuinfo').read_text().splitlines()
+                   if ln.startswith('model name'))
+    except (OSError, StopIteration):
+        pass
+    return f'{platform.system()} {platform.machine()}, {os.cpu_count()} cores ({cpu}), Python {platform.python_version()}'
+
+
+def bench_monolithic(repeats: int) -> float:
+    _, records = _records()
+    cfg = twin_config(records)
+    warm_up()
+    run_monolithic(cfg)
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run_monolithic(cfg)
+        walls.append(time.perf_counter() - t0)
+    return cfg.timing.duration_s / statistics.median(walls)
+
+
+def bench_one_process() -> float:
+    """The four node classes in this process on one EventsExecutor (DDS between them all the same)."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from .nodes.base import make_executor
+    from .nodes.controller import ControllerNode
+    from .nodes.friction_compensator import FrictionCompensatorNode
+    from .nodes.plant import PlantNode
+    from .nodes.top_drive import TopDriveNode
+    scenario, records = _records()
+    from .core.config import ros_parameter_file
+    params = ros_parameter_file(with_timing(records, duration_s=scenario.duration_s))
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=_free_domain())
+    try:
+        nodes = []
+        for cls, name in ((PlantNode, 'plant'), (TopDriveNode, 'top_drive'),
+                          (FrictionCompensatorNode, 'friction_compensator'), (ControllerNode, 'controller')):
+            values = params[f'/drill/{name}']['ros__parameters']
+            nodes.append(cls(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()]))
+        executor = make_executor(context)
+        for n in nodes:
+            executor.add_node(n)
+        for n in nodes:
+            n.start()
+        while nodes[0].step < 2:
+            executor.spin_once(timeout_sec=0.05)
+        t0 = time.perf_counter()
+        while not all(n.finished for n in nodes):
+            executor.spin_once(timeout_sec=0.05)
+        wall = time.perf_counter() - t0
+        steps = nodes[0].last_step - 1
+        for n in nodes:
+            n.destroy_node()
+        return steps * records['plant'][TimingParams].dt / wall
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def bench_four_processes() -> tuple[float, float]:
+    from .launcher import run_scenario
+    scenario, records = _records()
+    with tempfile.TemporaryDirectory() as d:
+        result = run_scenario(scenario, records, Path(d) / 'bench')
+    if result.exit_code != 0:
+        raise RuntimeError('; '.join(result.messages))
+    return result.real_time_factor, scenario.duration_s / result.wall_s
+
+
+def _free_domain() -> int:
+    return int(os.environ.get('DRILL_TWIN_BENCH_DOMAIN', str(150 + os.getpid() % 50)))
+
+
+def main(quick: bool = False) -> int:
+    print(f'machine: {machine()}')
+    print(f'scenario: {SCENARIO} (60 s simulated at 100 Hz, lockstep)')
+    print(f'monolithic loop            {bench_monolithic(3 if quick else 10):10.0f}x real time')
+    print(f'four nodes, one process    {bench_one_process():10.1f}x real time (DDS between the nodes)')
+    loop, total = bench_four_processes()
+    print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
+    return 0
