@@ -75,3 +75,9 @@ def test_bad_scenarios_are_refused_naming_file_and_problem(tmp_path, body, words
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ConfigError, match='cannot read'):
         load_scenario(tmp_path / 'nope.yaml')
+
+
+def test_readme_parameter_table_is_current():
+    from drill_twin.docs import parameter_table
+    assert parameter_table() in (ROOT / 'README.md').read_text(), \
+        'README parameter table is stale: python -m drill_twin.docs'
