@@ -28,6 +28,7 @@ setup(
             'top_drive = drill_twin.nodes.top_drive:main',
             'friction_compensator = drill_twin.nodes.friction_compensator:main',
             'controller = drill_twin.nodes.controller:main',
+            'recorder = drill_twin.nodes.recorder:main',
             'drill-twin = drill_twin.cli:main',
         ],
     },

@@ -3,7 +3,8 @@
     drill-twin run SCENARIO [--params FILE] [--name NAME] [--namespace NS]
     drill-twin monolithic SCENARIO [--params FILE]
     drill-twin paper                      # the paper's experiments, four processes each
-    drill-twin benchmark [--quick]        # real-time factors and hop costs
+    drill-twin analyze BAG | compare BAG BAG... | export BAG | repair BAG
+    drill-twin benchmark [--quick]        # real-time factors, bag reading speed
 
 SCENARIO is a scenario file or the name of one shipped in ``scenarios/``. Exit codes: 0 done,
 1 the run failed, 2 bad input (file, parameter), 3 a lockstep time-out, 130 interrupted.
@@ -16,6 +17,8 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from .bag.reader import BagError
+from .bag.writer import BagExistsError
 from .core.config import ConfigError, Scenario, load_scenario, resolve, twin_config
 from .core.summary import summarize
 from .core.twin import NonFiniteStateError, run_monolithic
@@ -70,8 +73,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     run_dir = Path(args.log_dir) / name
     print(f'{name}: {scenario.description or scenario.name}')
     print(f'  four nodes in four processes, namespace /{args.namespace}, logs in {run_dir}/')
+    bag_dir = None if args.no_record else Path(args.bag_dir) / name
+    if bag_dir is not None:
+        print(f'  recording to {bag_dir}/')
     result = run_scenario(scenario, records, run_dir, namespace=args.namespace,
-                          progress=None if args.quiet else sys.stdout)
+                          progress=None if args.quiet else sys.stdout, bag_dir=bag_dir, overwrite=args.overwrite)
     for m in result.messages:
         print(f'  error: {m}' if result.exit_code else f'  {m}', file=sys.stderr if result.exit_code else sys.stdout)
     if result.summary is not None:
@@ -102,6 +108,60 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return worst
 
 
+def _window(text: str | None):
+    if not text:
+        return None
+    try:
+        lo, hi = (float(x) if x else None for x in text.split(':'))
+    except ValueError:
+        raise ConfigError(f'--window {text!r}: expected START:END in seconds (either may be empty)') from None
+    return lo, hi
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis.analyze import analyze, metric_lines
+    bag = Path(args.bag)
+    out = Path(args.out) if args.out else Path('results') / (bag.stem if bag.is_file() else bag.name)
+    m, pngs = analyze(bag, out, _window(args.window))
+    print(f'{bag}: {m["samples"]} samples, {m["duration_s"]:.2f} s')
+    for line in metric_lines(m):
+        print('  ' + line)
+    print(f'  wrote {out / "metrics.json"}, ' + ', '.join(str(p) for p in pngs))
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .analysis.analyze import compare, compare_table
+    bags = [Path(b) for b in args.bags]
+    out = Path(args.out)
+    ms, pngs = compare(bags, out, _window(args.window))
+    names = [b.stem if b.is_file() else b.name for b in bags]
+    table = compare_table(names, ms)
+    (out / 'compare.md').write_text(table + '\n')
+    print(table)
+    print(f'wrote {out / "compare.json"}, {out / "compare.md"}, ' + ', '.join(str(p) for p in pngs))
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .analysis.analyze import export_csv
+    bag = Path(args.bag)
+    out = Path(args.out) if args.out else Path('results') / f'{bag.stem if bag.is_file() else bag.name}.csv'
+    print(f'wrote {export_csv(bag, out)}')
+    return 0
+
+
+def cmd_repair(args: argparse.Namespace) -> int:
+    from .bag.repair import repair_bag
+    r = repair_bag(Path(args.bag))
+    print(f'{r.bag_dir}: rebuilt with {r.messages} messages'
+          + (f' (the damaged file ended: {r.stopped_at})' if r.stopped_at else ''))
+    for topic, n in sorted(r.per_topic.items()):
+        print(f'  {topic}: {n}')
+    print(f'  the damaged original is kept as {r.bag_dir}/*.mcap.orig')
+    return 0
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
     return bench_main(quick=args.quick)
@@ -128,7 +188,27 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument('--namespace', default='drill', help='namespace of the twin (default: drill)')
         s.add_argument('--log-dir', default='log/drill_twin', help='where node logs and CSV go')
         s.add_argument('--quiet', action='store_true', help='no progress lines')
+        s.add_argument('--bag-dir', default='bags', help='where run bags go: <bag-dir>/<run>/ (default: bags)')
+        s.add_argument('--no-record', action='store_true', help='do not record the run')
+        s.add_argument('--overwrite', action='store_true', help='replace an existing bag of the same name')
     scenario_cmd('monolithic', 'run a scenario in this process, without ROS', cmd_monolithic)
+    a = sub.add_parser('analyze', help='metrics (printed and JSON) and plots of a recorded run')
+    a.add_argument('bag', help='bag directory or .mcap file')
+    a.add_argument('--out', help='output directory (default: results/<bag name>)')
+    a.add_argument('--window', help='START:END [s] for the late-window metrics (default: the last third)')
+    a.set_defaults(func=cmd_analyze)
+    c = sub.add_parser('compare', help='overlay runs in one figure and one table')
+    c.add_argument('bags', nargs='+')
+    c.add_argument('--out', default='results/compare')
+    c.add_argument('--window')
+    c.set_defaults(func=cmd_compare)
+    e = sub.add_parser('export', help='write the signals of a run as CSV')
+    e.add_argument('bag')
+    e.add_argument('--out', help='CSV file (default: results/<bag name>.csv)')
+    e.set_defaults(func=cmd_export)
+    rp = sub.add_parser('repair', help='rebuild a bag whose recorder was killed (metadata.yaml and the MCAP summary)')
+    rp.add_argument('bag')
+    rp.set_defaults(func=cmd_repair)
     b = sub.add_parser('benchmark', help='measure real-time factors')
     b.add_argument('--quick', action='store_true', help='fewer repeats')
     b.set_defaults(func=cmd_benchmark)
@@ -140,6 +220,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except ConfigError as exc:
+        print(f'drill-twin: error: {exc}', file=sys.stderr)
+        return 2
+    except BagError as exc:
+        print(f'drill-twin: error: {exc}', file=sys.stderr)
+        return 2
+    except BagExistsError as exc:
         print(f'drill-twin: error: {exc}', file=sys.stderr)
         return 2
     except NonFiniteStateError as exc:

@@ -14,13 +14,14 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, TextIO
 
 import numpy as np
 import yaml
 
+from .bag.writer import prepare_bag_dir_check
 from .core.config import NODES, Scenario, ros_parameter_file, with_timing
 from .core.params import StartGateParams, TimingParams
 from .core.summary import RunSummary, summarize
@@ -113,19 +114,27 @@ class _Monitor:
 
 
 def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path, *,
-                 namespace: str = 'drill', progress: TextIO | None = None,
-                 extra_processes: list[tuple[str, list[str]]] | None = None,
-                 stop_requested: Callable[[], bool] | None = None) -> RunResult:
-    """Run the four nodes on ``records`` until the scenario's duration has been simulated."""
+                 namespace: str = 'drill', progress: TextIO | None = None, bag_dir: Path | None = None,
+                 overwrite: bool = False, stop_requested: Callable[[], bool] | None = None) -> RunResult:
+    """Run the four nodes on ``records`` until the scenario's duration has been simulated; with
+    ``bag_dir`` a recorder records the run there (an existing bag is refused unless ``overwrite``)."""
+    if bag_dir is not None:
+        prepare_bag_dir_check(bag_dir, overwrite)
     records = with_timing(records, duration_s=scenario.duration_s)
-    observers = 1 + sum(1 for _ in extra_processes or [])   # the monitor here, plus e.g. a recorder
+    observers = 1 + (bag_dir is not None)   # the monitor here, and the recorder
     plant = dict(records['plant'])
     plant[StartGateParams] = StartGateParams(joint_states_subscribers=3 + observers)
     records = {**records, 'plant': plant}
     timing: TimingParams = records['plant'][TimingParams]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
-    params_file.write_text(yaml.safe_dump(ros_parameter_file(records, namespace), sort_keys=False))
+    params = ros_parameter_file(records, namespace)
+    extra_processes = []
+    if bag_dir is not None:
+        params[f'/{namespace}/recorder'] = {'ros__parameters': {
+            **asdict(timing), 'bag_dir': str(bag_dir), 'overwrite': bool(overwrite)}}
+        extra_processes.append(('recorder', node_command('recorder', params_file, namespace)))
+    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     last_step = timing.steps
 
     stop = {'signal': None}
@@ -146,6 +155,7 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                                                start_new_session=True)
         last_report = 0.0
         reported_dead: set[str] = set()
+        twin_done_at = None
         deadline_after_death = None
         while True:
             monitor.spin(0.05)
@@ -170,6 +180,14 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                     deadline_after_death = now + timing.step_timeout_s + 2.0
             if all(p.poll() is not None for p in procs.values()):
                 break
+            if all(procs[n].poll() is not None for n in NODES):   # the twin is done: let observers finish
+                if twin_done_at is None:
+                    twin_done_at = now
+                    if timing.clock_mode != 'lockstep':
+                        _signal_all({k: p for k, p in procs.items() if k not in NODES}, signal.SIGINT)
+                elif now - twin_done_at > 10.0:
+                    messages.append('an observer did not finish within 10 s of the twin')
+                    break
             if deadline_after_death is not None and now > deadline_after_death:
                 messages.append('stopping the nodes still running after a node failed')
                 break
@@ -232,13 +250,17 @@ def _last_error(log: Path) -> str:
     return (errors or lines or ['(no output)'])[-1]
 
 
-def _stop_all(procs: dict[str, subprocess.Popen]) -> None:
+def _signal_all(procs: dict[str, subprocess.Popen], sig: int) -> None:
     for p in procs.values():
         if p.poll() is None:
             try:
-                os.killpg(p.pid, signal.SIGINT)
+                os.killpg(p.pid, sig)
             except ProcessLookupError:
                 pass
+
+
+def _stop_all(procs: dict[str, subprocess.Popen]) -> None:
+    _signal_all(procs, signal.SIGINT)
     end = time.monotonic() + STOP_GRACE_S
     for p in procs.values():
         try:

@@ -117,6 +117,11 @@ class JointStateLayout:
             args[i] = v
         return self._struct.pack(*args)
 
+    @staticmethod
+    def stamp(data: bytes) -> tuple[int, int]:
+        """(sec, nanosec) of any serialized message that starts with a header stamp or a Time."""
+        return struct.unpack_from('<iI', data, 4)
+
     def decode(self, data: bytes) -> tuple | None:
         """(sec, nanosec, *values) if ``data`` has exactly this layout, else None."""
         if len(data) != self.size:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any, Mapping
 
 __all__ = [
-    'Spec', 'ParameterError', 'spec_of', 'validate_value', 'from_mapping',
+    'Spec', 'param', 'ParameterError', 'spec_of', 'validate_value', 'from_mapping',
     'DrillstringParams', 'FrictionParams', 'InitialState', 'DriveParams',
     'ControllerParams', 'TimingParams', 'StartGateParams', 'CLOCK_MODES', 'CONTROLLER_MODES',
     'ERROR_SIGNS', 'INTERPOLATIONS',
@@ -50,6 +50,9 @@ class Spec:
 
 def _p(default: Any, unit: str, description: str, source: str, **kw: Any) -> Any:
     return field(default=default, metadata={'spec': Spec(unit, description, source, **kw)})
+
+
+param = _p   # public: other modules declare their records' fields with it
 
 
 def spec_of(cls: type, name: str) -> Spec:

@@ -1,0 +1,221 @@
+"""recorder node: every twin topic, /clock and all nodes' parameters into a rosbag2 MCAP bag.
+
+``ros2 run drill_twin recorder --ros-args -p bag_dir:=bags/my_run`` (the scenario launcher starts one
+by default). Subscriptions are raw, reliable, keep-all: the bytes go to the bag exactly as received.
+In lockstep a message's log time is the simulation time of its sample (rosbag2 recording with
+``use_sim_time``); in realtime it is the receive time. The publish time is the receive time too:
+rclpy's EventsExecutor, which the recorder needs to keep up, cannot pass the source timestamp. The bag is finished on SIGINT/SIGTERM and
+when a lockstep run of ``duration_s`` has delivered its last step on every stepped topic.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+import yaml
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, UInt64
+
+from ..bag.writer import BagExistsError, BagWriter, qos_profile
+from ..core.config import NODES
+from ..core.params import ParameterError, TimingParams, param
+from ..wire import JointStateLayout
+from .base import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, OBSERVER_QOS, make_executor, step_of
+from .params import ParameterBinding
+
+# topic (relative to the namespace) -> (message class, type name, carries a step stamp)
+TOPICS: dict[str, tuple[type, str, bool]] = {
+    'joint_states': (JointState, 'sensor_msgs/msg/JointState', True),
+    'friction_estimate': (JointState, 'sensor_msgs/msg/JointState', True),
+    'torque_command': (JointState, 'sensor_msgs/msg/JointState', True),
+    'top_drive/state': (JointState, 'sensor_msgs/msg/JointState', True),
+    'top_drive/armature': (JointState, 'sensor_msgs/msg/JointState', True),
+    '/clock': (Clock, 'rosgraph_msgs/msg/Clock', True),
+    'speed_setpoint': (Float64, 'std_msgs/msg/Float64', False),
+    **{f'{n}/input_misses': (UInt64, 'std_msgs/msg/UInt64', False) for n in NODES},
+}
+GATE_TOPIC = 'joint_states'   # subscribed last: the plant starts once it has this subscriber
+
+
+@dataclass(frozen=True)
+class RecorderParams:
+    bag_dir: str = param('bags/run', '-', 'bag directory; the file is <bag_dir>/<name>_0.mcap', 'chosen')
+    overwrite: bool = param(False, '-', 'replace an existing bag in bag_dir', 'chosen')
+
+
+def _stamp_ns(data: bytes) -> int:
+    """Header stamp (JointState) or clock (Clock) in ns: both start with int32 sec, uint32 nanosec."""
+    sec, nanosec = JointStateLayout.stamp(data)
+    return sec * 1_000_000_000 + nanosec
+
+
+def qos_of(profile: Any) -> dict[str, Any]:
+    history = {HistoryPolicy.KEEP_LAST: 'keep_last', HistoryPolicy.KEEP_ALL: 'keep_all'}.get(profile.history, 'unknown')
+    reliability = {ReliabilityPolicy.RELIABLE: 'reliable', ReliabilityPolicy.BEST_EFFORT: 'best_effort'}.get(
+        profile.reliability, 'reliable')
+    durability = {DurabilityPolicy.TRANSIENT_LOCAL: 'transient_local', DurabilityPolicy.VOLATILE: 'volatile'}.get(
+        profile.durability, 'volatile')
+    return qos_profile(history, profile.depth, reliability, durability)
+
+
+class RecorderNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault('namespace', 'drill')
+        super().__init__('recorder', **kwargs)
+        self.binding = ParameterBinding(self, [TimingParams, RecorderParams])
+        recs = self.binding.load()
+        self.timing: TimingParams = recs[TimingParams]
+        self.params: RecorderParams = recs[RecorderParams]
+        self.lockstep = self.timing.clock_mode == 'lockstep'
+        self.writer = BagWriter(self.params.bag_dir, overwrite=self.params.overwrite)   # may raise BagExistsError
+        self.channels: dict[str, int] = {}
+        self.last_step: dict[str, int] = {}
+        self.clock_ns = 0
+        self.subscribed: set[str] = set()
+        self.parameters: dict[str, dict[str, Any]] = {}
+        self._param_requests: dict[str, Any] = {}
+        self.ns = self.get_namespace().rstrip('/')
+        self._stepped = [self.resolve_topic_name(rel) for rel, (_, _, s) in TOPICS.items() if s]
+        for rel in TOPICS:
+            if rel != GATE_TOPIC:
+                self._subscribe(rel)
+        self.started = time.monotonic()
+
+    # --- subscriptions
+
+    def _subscribe(self, rel: str) -> None:
+        msg_type, type_name, stepped = TOPICS[rel]
+        topic = self.resolve_topic_name(rel)
+
+        def on_message(data: bytes) -> None:
+            # the EventsExecutor cannot pass message info (source timestamps): the receive time is read here
+            self.record(topic, type_name, stepped, data, time.time_ns())
+
+        self.create_subscription(msg_type, rel, on_message, OBSERVER_QOS, raw=True)
+        self.subscribed.add(rel)
+
+    def maybe_open_gate(self) -> None:
+        """Subscribe to joint_states once the other stepped topics have publishers (their step 0 then
+        reaches us from their transient-local history), or after startup_timeout_s."""
+        if GATE_TOPIC in self.subscribed:
+            return
+        waiting = [rel for rel, (_, _, stepped) in TOPICS.items()
+                   if stepped and rel not in (GATE_TOPIC, '/clock')
+                   and self.count_publishers(self.resolve_topic_name(rel)) == 0]
+        if not waiting or time.monotonic() - self.started > self.timing.startup_timeout_s:
+            self._subscribe(GATE_TOPIC)
+
+    def record(self, topic: str, type_name: str, stepped: bool, data: bytes, received: int) -> None:
+        channel = self.channels.get(topic)
+        if channel is None:
+            profiles = [qos_of(i.qos_profile) for i in self.get_publishers_info_by_topic(topic)] or \
+                [qos_of(OBSERVER_QOS)]
+            channel = self.channels[topic] = self.writer.add_topic(topic, type_name, profiles)
+        if stepped:
+            stamp = _stamp_ns(data)
+            if type_name == 'rosgraph_msgs/msg/Clock':
+                self.clock_ns = max(self.clock_ns, stamp)
+            self.last_step[topic] = max(self.last_step.get(topic, -1), step_of(0, stamp, self.timing.period_ns))
+            log_time = stamp if self.lockstep else received
+        else:
+            log_time = self.clock_ns if self.lockstep else received
+        self.writer.write(channel, bytes(data), log_time, received)
+
+    # --- completion and parameters
+
+    def complete(self) -> bool:
+        """Lockstep with a duration: every stepped topic has delivered its last step."""
+        if not self.lockstep or self.timing.duration_s <= 0 or len(self.last_step) < len(self._stepped):
+            return False
+        last = self.timing.steps
+        return all(self.last_step.get(t, -1) >= last for t in self._stepped)
+
+    def request_parameters(self) -> None:
+        for node in NODES:
+            name = f'{self.ns}/{node}'
+            if name in self._param_requests or name in self.parameters:
+                continue
+            client = AsyncParameterClient(self, name)
+            if client.services_are_ready():
+                self._param_requests[name] = (client, client.list_parameters([], 0), None)
+
+    def collect_parameters(self) -> None:
+        for name, (client, listing, values) in list(self._param_requests.items()):
+            if values is None and listing.done():
+                names = sorted(listing.result().result.names)
+                self._param_requests[name] = (client, listing, (names, client.get_parameters(names)))
+            elif values is not None and values[1].done():
+                names, future = values
+                self.parameters[name] = {n: _value(v) for n, v in zip(names, future.result().values)}
+                del self._param_requests[name]
+
+    def close(self) -> None:
+        snapshot = yaml.safe_dump({n: {'ros__parameters': p} for n, p in sorted(self.parameters.items())},
+                                  sort_keys=False)
+        contents = self.writer.close({'drill_twin.parameters': snapshot})
+        self.get_logger().info(f'bag {self.params.bag_dir}: {sum(t.count for t in contents.topics)} messages '
+                               f'on {len(contents.topics)} topics, parameters of {len(self.parameters)} nodes')
+
+
+def _value(v: Any) -> Any:
+    from rclpy.parameter import parameter_value_to_python
+    value = parameter_value_to_python(v)
+    return list(value) if isinstance(value, (tuple, list)) or hasattr(value, 'tolist') else value
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = {'signal': None}
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda signum, _f: stop.__setitem__('signal', signum))
+    node = None
+    try:
+        try:
+            node = RecorderNode()
+        except (ParameterError, BagExistsError, rclpy.exceptions.InvalidParameterValueException,
+                rclpy.exceptions.InvalidParameterTypeException) as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return EXIT_BAD_PARAMETER
+        executor = make_executor()
+        executor.add_node(node)
+        last_poll = 0.0
+        while stop['signal'] is None and not node.complete():
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if now - last_poll > 0.2:
+                last_poll = now
+                node.maybe_open_gate()
+                node.request_parameters()
+                node.collect_parameters()
+        end = time.monotonic() + 1.0   # parameters still on their way
+        while node._param_requests and time.monotonic() < end and stop['signal'] is None:
+            executor.spin_once(timeout_sec=0.05)
+            node.collect_parameters()
+        node.close()
+        return EXIT_OK
+    except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None:
+            node.close()
+        return EXIT_OK
+    except Exception as exc:  # the bag is finished whatever went wrong
+        if node is not None:
+            node.close()
+        print(f'error: recorder failed: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
