@@ -1,0 +1,59 @@
+"""Metrics on signals whose answers are known analytically."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drill_twin.analysis.metrics import (amplitude, overshoot, rise_time, run_metrics, settling_time,
+                                         stick_slip_severity, stuck_fraction)
+
+T = np.arange(0.0, 60.0, 0.001)
+
+
+def test_ssi_of_a_sine_is_amplitude_over_mean():
+    y = 10.0 + 3.0 * np.sin(2 * math.pi * 0.2 * T)
+    assert stick_slip_severity(y) == pytest.approx(0.3, rel=1e-4)
+    assert amplitude(y) == pytest.approx(3.0, rel=1e-6)
+
+
+def test_stuck_fraction_of_a_rectified_sine():
+    y = np.maximum(0.0, np.sin(2 * math.pi * 0.5 * T))   # zero half the time
+    assert stuck_fraction(y, threshold=1e-9) == pytest.approx(0.5, abs=2e-3)
+
+
+@pytest.mark.parametrize('tau', [0.5, 2.0, 5.0])
+def test_first_order_step_rise_and_settling(tau):
+    y = 10.0 * (1.0 - np.exp(-T / tau))
+    assert settling_time(T, y, 10.0, 0.05) == pytest.approx(tau * math.log(20.0), rel=1e-4)
+    assert rise_time(T, y, 10.0) == pytest.approx(tau * math.log(9.0), rel=1e-4)
+    assert overshoot(y, 10.0, 0.0) == 0.0
+
+
+def test_step_at_a_later_time_is_measured_from_the_step():
+    t0, tau = 5.0, 1.0
+    y = np.where(T < t0, 0.0, 4.0 * (1.0 - np.exp(-(T - t0) / tau)))
+    assert settling_time(T, y, 4.0, 0.05, t0=t0) == pytest.approx(tau * math.log(20.0), rel=1e-3)
+
+
+def test_underdamped_overshoot_and_no_settling_when_oscillating():
+    zeta, wn = 0.2, 2.0
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    y = 1 - np.exp(-zeta * wn * T) * (np.cos(wd * T) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * T))
+    assert overshoot(y, 1.0, 0.0) == pytest.approx(math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2)), rel=1e-3)
+    osc = 1.0 + 0.5 * np.sin(T)
+    assert math.isnan(settling_time(T, osc, 1.0, 0.05))
+
+
+def test_run_metrics_window_and_steady_state_error():
+    w1 = 9.0 + 0.5 * np.sin(2 * math.pi * 0.2 * T)
+    w2 = np.full_like(T, 9.5)
+    ref = np.full_like(T, 10.0)
+    m = run_metrics(T, w1, w2, ref, np.full_like(T, 4000.0), np.full_like(T, 1.0), window=(40.0, 60.0))
+    assert m['window_s'] == [40.0, pytest.approx(59.999)]
+    assert m['bit_speed']['steady_state_error'] == pytest.approx(1.0, abs=1e-3)
+    assert m['table_speed']['steady_state_error'] == pytest.approx(0.5)
+    assert m['stick_slip_severity'] == pytest.approx(0.5 / 9.0, rel=1e-3)
+    with pytest.raises(ValueError, match='no samples'):
+        run_metrics(T, w1, w2, ref, w2, w2, window=(100.0, 200.0))
