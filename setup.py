@@ -29,6 +29,7 @@ setup(
             'friction_compensator = drill_twin.nodes.friction_compensator:main',
             'controller = drill_twin.nodes.controller:main',
             'recorder = drill_twin.nodes.recorder:main',
+            'replay = drill_twin.nodes.replay:main',
             'drill-twin = drill_twin.cli:main',
         ],
     },

@@ -162,6 +162,40 @@ def cmd_repair(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sets(items: list[str]) -> dict[str, dict]:
+    """--set node.param=value (YAML value) -> {node: {param: value}}."""
+    import yaml
+    out: dict[str, dict] = {}
+    for item in items:
+        key, sep, value = item.partition('=')
+        node, dot, name = key.partition('.')
+        if not sep or not dot or node not in ('friction_compensator', 'controller'):
+            raise ConfigError(f'--set {item!r}: expected friction_compensator.NAME=VALUE or controller.NAME=VALUE')
+        out.setdefault(node, {})[name] = yaml.safe_load(value)
+    return out
+
+
+def cmd_redrive(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .analysis.recording import read_recording
+    from .launcher import redrive
+    bag = Path(args.bag)
+    name = args.name or f'{bag.name}_redrive'
+    out = Path(args.bag_dir) / name
+    code, messages = redrive(bag, out, Path(args.log_dir) / name, _sets(args.set), overwrite=args.overwrite)
+    for m in messages:
+        print(f'  error: {m}', file=sys.stderr)
+    if code != 0:
+        return code
+    old, new = read_recording(bag)['/torque_command'], read_recording(out)['/torque_command']
+    n = min(len(old.t), len(new.t))
+    diff = np.abs(old.columns['t2_command'][:n] - new.columns['t2_command'][:n])
+    print(f'{out}: {n} torque commands re-computed from the recorded joint_states of {bag}')
+    print(f'  largest change of the torque command: {diff.max():.6g} N m (mean {diff.mean():.6g} N m)')
+    return 0
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
     return bench_main(quick=args.quick)
@@ -209,6 +243,19 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser('repair', help='rebuild a bag whose recorder was killed (metadata.yaml and the MCAP summary)')
     rp.add_argument('bag')
     rp.set_defaults(func=cmd_repair)
+    rl = sub.add_parser('replay', help='publish a bag back on ROS 2 (as `ros2 run drill_twin replay`)',
+                        add_help=False)
+    rl.add_argument('rest', nargs=argparse.REMAINDER)
+    rl.set_defaults(func=lambda a: __import__('drill_twin.nodes.replay', fromlist=['run']).run(['replay', *a.rest]))
+    rd = sub.add_parser('redrive', help="feed a recorded run's joint_states into a live compensator and controller")
+    rd.add_argument('bag')
+    rd.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                    help='change a parameter of friction_compensator or controller (repeatable)')
+    rd.add_argument('--name', help='name of the new bag (default: <bag>_redrive)')
+    rd.add_argument('--bag-dir', default='bags')
+    rd.add_argument('--log-dir', default='log/drill_twin')
+    rd.add_argument('--overwrite', action='store_true')
+    rd.set_defaults(func=cmd_redrive)
     b = sub.add_parser('benchmark', help='measure real-time factors')
     b.add_argument('--quick', action='store_true', help='fewer repeats')
     b.set_defaults(func=cmd_benchmark)

@@ -268,3 +268,94 @@ def _stop_all(procs: dict[str, subprocess.Popen]) -> None:
         except subprocess.TimeoutExpired:
             os.killpg(p.pid, signal.SIGKILL)
             p.wait()
+
+
+def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, Any]] | None = None,
+            namespace: str = 'drill', overwrite: bool = False, timeout_s: float = 600.0) -> tuple[int, list[str]]:
+    """Feed a recorded run's joint_states into a live friction_compensator and controller (lockstep)
+    and record what they answer into ``out_bag``. The two nodes start from the parameters recorded in
+    the bag, changed by ``sets`` ({node: {parameter: value}}). Returns (exit code, messages)."""
+    from .bag.reader import BagError, open_bag
+    from .core.config import records_for
+    prepare_bag_dir_check(out_bag, overwrite)
+    recorded = open_bag(bag)
+    js = recorded.find('/joint_states')
+    if js is None:
+        raise BagError(f'{bag}: no */joint_states to re-drive with')
+    snapshot = _parameter_snapshot(bag)
+    records = {}
+    for node in ('friction_compensator', 'controller'):
+        values = dict(snapshot.get(f'{js.name.rsplit("/", 1)[0]}/{node}', {}))
+        values.update((sets or {}).get(node, {}))
+        values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items()}
+        records[node] = records_for(node, values, origin=f'{bag}: ')
+    timing = records['controller'][TimingParams]
+    steps = js.count - 1
+    records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt)
+    timing = records['controller'][TimingParams]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    params_file = run_dir / 'parameters.yaml'
+    params = ros_parameter_file(records, namespace)
+    clock = '/clock' in recorded.topics
+    params[f'/{namespace}/recorder'] = {'ros__parameters': {
+        **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
+        'complete_topics': 'joint_states,friction_estimate,torque_command' + (',/clock' if clock else '')}}
+    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
+    waits = [f'/{namespace}/joint_states:3'] + (['/clock:1'] if clock else [])
+    commands = [(n, node_command(n, params_file, namespace)) for n in ('friction_compensator', 'controller',
+                                                                      'recorder')]
+    commands.append(('replay', node_command('replay', params_file, namespace)[:1]
+                     + [str(bag), '--redrive', '--wait-for', *waits]))
+    return _supervise(commands, run_dir, timeout_s)
+
+
+def _parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
+    meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
+    try:
+        info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
+        text = (info.get('custom_data') or {}).get('drill_twin.parameters', '')
+        return {n: v.get('ros__parameters', {}) for n, v in (yaml.safe_load(text) or {}).items()}
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return {}
+
+
+def _supervise(commands: list[tuple[str, list[str]]], run_dir: Path, timeout_s: float) -> tuple[int, list[str]]:
+    """Run processes until all exit (or one fails, a signal comes, or ``timeout_s`` passes)."""
+    stop = {'signal': None}
+    previous = {s: signal.signal(s, lambda signum, _f: stop.__setitem__('signal', signum))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    procs: dict[str, subprocess.Popen] = {}
+    logs = {name: run_dir / f'{name}.log' for name, _ in commands}
+    messages: list[str] = []
+    code = 0
+    try:
+        for name, cmd in commands:
+            with open(logs[name], 'wb') as log:
+                procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                               start_new_session=True)
+        end = time.monotonic() + timeout_s
+        while any(p.poll() is None for p in procs.values()):
+            if stop['signal'] is not None:
+                messages.append(f'stopped by signal {stop["signal"]}')
+                code = 130
+                break
+            failed = [(n, p.returncode) for n, p in procs.items() if p.poll() not in (None, 0)]
+            if failed:
+                for n, rc in failed:
+                    messages.append(f'{n} exited with {_describe(rc)}: {_last_error(logs[n])}')
+                code = 1
+                break
+            if time.monotonic() > end:
+                messages.append(f'not finished after {timeout_s:g} s')
+                code = 1
+                break
+            time.sleep(0.05)
+    finally:
+        _stop_all(procs)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    for n, p in procs.items():
+        if p.returncode not in (0, None) and not any(m.startswith(n + ' ') for m in messages):
+            messages.append(f'{n} exited with {_describe(p.returncode)}: {_last_error(logs[n])}')
+            code = code or 1
+    return code, messages

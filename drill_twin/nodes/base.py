@@ -45,7 +45,6 @@ OBSERVER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=Reliabilit
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
-ACK_WINDOW = 1000  # lockstep: steps between waits for every reader's acknowledgement (history depth 2000)
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
 
@@ -249,8 +248,6 @@ class TwinNode(Node):
             self.error = exc
             return
         self.step += 1
-        if self.lockstep and self.step % ACK_WINDOW == 0:
-            self._wait_for_acks()
         self.last_progress = time.monotonic()
         if self.step == 2:
             self.first_step_wall = self.last_progress
@@ -262,17 +259,6 @@ class TwinNode(Node):
                 f'finished {self.last_step} steps; steps 1..{self.last_step} took {loop:.3f} s wall '
                 f'({(self.last_step - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)'
                 + ('' if self.lockstep else f'; {misses} inputs held, {self.overruns} overruns'))
-
-    def _wait_for_acks(self) -> None:
-        """Lockstep backpressure: every reliable reader (a recorder too) holds what was sent up to here
-        before this node goes on, so no reader falls behind the publishers' history and loses a sample."""
-        from rclpy.duration import Duration
-        limit = Duration(nanoseconds=int(self.timing.step_timeout_s * 1e9))
-        for pub in self.publishers_:
-            if not pub.wait_for_all_acked(limit):
-                self.error = NodeExit(EXIT_TIMEOUT, f'a subscriber of {pub.topic_name} did not acknowledge '
-                                      f'within {self.timing.step_timeout_s:g} s')
-                return
 
     def _report_misses(self) -> None:
         total = sum(p.misses for p in self.inputs)

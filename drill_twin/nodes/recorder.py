@@ -50,6 +50,9 @@ GATE_TOPIC = 'joint_states'   # subscribed last: the plant starts once it has th
 class RecorderParams:
     bag_dir: str = param('bags/run', '-', 'bag directory; the file is <bag_dir>/<name>_0.mcap', 'chosen')
     overwrite: bool = param(False, '-', 'replace an existing bag in bag_dir', 'chosen')
+    complete_topics: str = param(','.join(t for t, (_, _, s) in TOPICS.items() if s), '-',
+                                 'comma-separated stepped topics whose last step (lockstep, duration_s > 0) '
+                                 'ends the recording; their publishers are awaited before joint_states', 'chosen')
 
 
 def _stamp_ns(data: bytes) -> int:
@@ -84,7 +87,12 @@ class RecorderNode(Node):
         self.parameters: dict[str, dict[str, Any]] = {}
         self._param_requests: dict[str, Any] = {}
         self.ns = self.get_namespace().rstrip('/')
-        self._stepped = [self.resolve_topic_name(rel) for rel, (_, _, s) in TOPICS.items() if s]
+        self._complete_on = [t.strip() for t in self.params.complete_topics.split(',') if t.strip()]
+        unknown = [t for t in self._complete_on if t not in TOPICS or not TOPICS[t][2]]
+        if unknown:
+            raise ParameterError(f"complete_topics: {', '.join(unknown)} (expected stepped topics among "
+                                 f"{', '.join(t for t, (_, _, s) in TOPICS.items() if s)})")
+        self._stepped = [self.resolve_topic_name(rel) for rel in self._complete_on]
         for rel in TOPICS:
             if rel != GATE_TOPIC:
                 self._subscribe(rel)
@@ -108,8 +116,7 @@ class RecorderNode(Node):
         reaches us from their transient-local history), or after startup_timeout_s."""
         if GATE_TOPIC in self.subscribed:
             return
-        waiting = [rel for rel, (_, _, stepped) in TOPICS.items()
-                   if stepped and rel not in (GATE_TOPIC, '/clock')
+        waiting = [rel for rel in self._complete_on if rel not in (GATE_TOPIC, '/clock')
                    and self.count_publishers(self.resolve_topic_name(rel)) == 0]
         if not waiting or time.monotonic() - self.started > self.timing.startup_timeout_s:
             self._subscribe(GATE_TOPIC)
