@@ -25,7 +25,6 @@ import rclpy
 import yaml
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 
 from ..bag.reader import Bag, BagError, open_bag
@@ -158,9 +157,11 @@ class Replayer:
 
 
 def run(argv: Sequence[str] | None = None) -> int:
-    argv = sys.argv if argv is None else argv
-    args = parse_args(remove_ros_args(args=list(argv))[1:])
-    rclpy.init(args=list(argv), signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    argv = list(sys.argv if argv is None else argv)
+    # ours: everything before --ros-args (FROM:=TO would otherwise be taken as an old-style rcl remap)
+    cut = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    args = parse_args(argv[1:cut])
+    rclpy.init(args=argv[:1] + argv[cut:], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {'signal': None}
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, lambda signum, _f: stop.__setitem__('signal', signum))
