@@ -196,6 +196,33 @@ def cmd_redrive(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    """Run the paper's experiments through the four-process twin, record, analyse, write the report."""
+    from .analysis.recording import read_recording
+    from .analysis.report import PAPER_RUNS, base_config, write_report
+    from .launcher import run_scenario
+    out = Path(args.out)
+    recs, wall = {}, {}
+    params = Path(args.params) if args.params else default_params_file()
+    for name in PAPER_RUNS:
+        scenario = load_scenario(scenario_path(name))
+        records = resolve(params, scenario)
+        bag = Path(args.bag_dir) / name
+        print(f'{name}: four processes, recording to {bag}/')
+        result = run_scenario(scenario, records, Path(args.log_dir) / name, namespace=args.namespace,
+                              bag_dir=bag, overwrite=True)
+        for m in result.messages:
+            print(f'  error: {m}', file=sys.stderr)
+        if result.exit_code != 0:
+            return result.exit_code
+        recs[name] = read_recording(bag)
+        wall[name] = result.wall_s
+    report = write_report(recs, out, base_config(resolve(params, load_scenario(scenario_path(PAPER_RUNS[2])))),
+                          wall)
+    print(f'wrote {report} (figures beside it)')
+    return 0
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
     return bench_main(quick=args.quick)
@@ -247,6 +274,13 @@ def build_parser() -> argparse.ArgumentParser:
                         add_help=False)
     rl.add_argument('rest', nargs=argparse.REMAINDER)
     rl.set_defaults(func=lambda a: __import__('drill_twin.nodes.replay', fromlist=['run']).run(['replay', *a.rest]))
+    rep = sub.add_parser('report', help="the paper's experiments through the twin, recorded, analysed, reported")
+    rep.add_argument('--out', default='results/paper', help='report directory (default: results/paper)')
+    rep.add_argument('--params')
+    rep.add_argument('--bag-dir', default='bags')
+    rep.add_argument('--log-dir', default='log/drill_twin')
+    rep.add_argument('--namespace', default='drill')
+    rep.set_defaults(func=cmd_report)
     rd = sub.add_parser('redrive', help="feed a recorded run's joint_states into a live compensator and controller")
     rd.add_argument('bag')
     rd.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',

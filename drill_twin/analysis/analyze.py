@@ -38,6 +38,11 @@ def _fmt(v) -> str:
     return f'{v:.4g}' if isinstance(v, float) else str(v)
 
 
+def _secs(v) -> str:
+    s = _fmt(v)
+    return s if s == 'n/a' else f'{s} s'
+
+
 def metric_lines(m: dict) -> list[str]:
     b, t = m['bit_speed'], m['table_speed']
     return [
@@ -45,10 +50,10 @@ def metric_lines(m: dict) -> list[str]:
         f"stick-slip severity    {_fmt(m['stick_slip_severity'])}  ((max-min)/(2 mean) of Omega1)",
         f"time stuck             {100 * m['stuck_fraction']:.1f} % (|Omega1| < {m['stuck_threshold_rad_s']} rad/s)",
         f"bit   Omega1           mean {_fmt(b['final_mean'])} rad/s, min {_fmt(b['min'])}, max {_fmt(b['max'])}; "
-        f"rise {_fmt(b['rise_time_s'])} s, 5 % settling {_fmt(b['settling_time_5pct_s'])} s, "
+        f"rise {_secs(b['rise_time_s'])}, 5 % settling {_secs(b['settling_time_5pct_s'])}, "
         f"overshoot {_fmt(100 * b['overshoot'])} %, steady-state error {_fmt(b['steady_state_error'])} rad/s",
-        f"table Omega2           mean {_fmt(t['final_mean'])} rad/s; rise {_fmt(t['rise_time_s'])} s, "
-        f"5 % settling {_fmt(t['settling_time_5pct_s'])} s, overshoot {_fmt(100 * t['overshoot'])} %, "
+        f"table Omega2           mean {_fmt(t['final_mean'])} rad/s; rise {_secs(t['rise_time_s'])}, "
+        f"5 % settling {_secs(t['settling_time_5pct_s'])}, overshoot {_fmt(100 * t['overshoot'])} %, "
         f"steady-state error {_fmt(t['steady_state_error'])} rad/s",
         f"table torque T2        peak {_fmt(m['table_torque']['peak_abs_Nm'])} N m, "
         f"oscillation amplitude {_fmt(m['table_torque']['amplitude_Nm'])} N m",
@@ -82,7 +87,7 @@ def compare_table(names: Sequence[str], ms: Sequence[dict]) -> str:
         b = m['bit_speed']
         lines.append(f"| {n} | {_fmt(m['stick_slip_severity'])} | {100 * m['stuck_fraction']:.1f} % | "
                      f"{_fmt(b['final_mean'])} | {_fmt(b['min'])} | {_fmt(b['max'])} | "
-                     f"{_fmt(m['table_speed']['settling_time_5pct_s'])} s | "
+                     f"{_secs(m['table_speed']['settling_time_5pct_s'])} | "
                      f"{_fmt(m['table_torque']['peak_abs_Nm'])} N m | {_fmt(m['twist']['amplitude_rad'])} rad |")
     return '\n'.join(lines)
 
