@@ -87,14 +87,42 @@ def bench_one_process() -> float:
         rclpy.try_shutdown(context=context)
 
 
-def bench_four_processes() -> tuple[float, float]:
+def bench_four_processes(bag_dir: Path | None) -> tuple[float, float]:
+    """(loop real-time factor, real-time factor including start-up); recording when ``bag_dir``."""
     from .launcher import run_scenario
     scenario, records = _records()
     with tempfile.TemporaryDirectory() as d:
-        result = run_scenario(scenario, records, Path(d) / 'bench')
+        result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir)
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
     return result.real_time_factor, scenario.duration_s / result.wall_s
+
+
+def bench_reading(bag: Path, repeats: int) -> tuple[float, float, int]:
+    """Seconds to read every twin message of ``bag`` into numbers: drill_twin's reader, then rosbags'
+    (its Reader and CDR deserializer); and the message count."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from .analysis.recording import read_recording
+    store = get_typestore(Stores.ROS2_JAZZY)
+    ours, theirs = [], []
+    count = 0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        rec = read_recording(bag)
+        ours.append(time.perf_counter() - t0)
+        topics = {s.topic for s in rec.series.values()}
+        t0 = time.perf_counter()
+        count = 0
+        with Reader(bag) as reader:
+            conns = [c for c in reader.connections if c.topic in topics]
+            for conn, _t, raw in reader.messages(conns):
+                msg = store.deserialize_cdr(raw, conn.msgtype)
+                _ = (msg.header.stamp.sec, msg.position, msg.velocity, msg.effort)
+                count += 1
+        theirs.append(time.perf_counter() - t0)
+    return statistics.median(ours), statistics.median(theirs), count
 
 
 def _free_domain() -> int:
@@ -106,6 +134,13 @@ def main(quick: bool = False) -> int:
     print(f'scenario: {SCENARIO} (60 s simulated at 100 Hz, lockstep)')
     print(f'monolithic loop            {bench_monolithic(3 if quick else 10):10.0f}x real time')
     print(f'four nodes, one process    {bench_one_process():10.1f}x real time (DDS between the nodes)')
-    loop, total = bench_four_processes()
+    loop, total = bench_four_processes(None)
     print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
+    with tempfile.TemporaryDirectory() as d:
+        bag = Path(d) / 'bench'
+        loop, total = bench_four_processes(bag)
+        print(f'four processes + recorder  {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
+        ours, theirs, n = bench_reading(bag, 3 if quick else 5)
+        print(f'reading the bag ({n} msgs)  drill_twin {ours:.3f} s, rosbags {theirs:.3f} s '
+              f'({theirs / ours:.1f}x faster)')
     return 0

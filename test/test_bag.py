@@ -156,3 +156,15 @@ def test_killed_recorder_leaves_a_bag_that_repair_rebuilds(tmp_path, ros_domain)
     for topic in STEPPED[:-1]:      # every stepped topic is a gapless run of steps from step 0
         k = [(m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec) // 10_000_000 for m in msgs[topic]]
         assert k == list(range(len(k))) and len(k) > 100, topic
+
+
+def test_quick_reader_yields_what_rosbags_reads(tmp_path):
+    bag = synthetic_bag(tmp_path / 'quick', n=5000)
+    ours: dict[str, list[bytes]] = {}
+    for topic, _t, data in open_bag(bag).raw_messages({'/drill/joint_states', '/clock'}):
+        ours.setdefault(topic, []).append(data)
+    theirs: dict[str, list[bytes]] = {}
+    with Reader(bag) as reader:
+        for conn, _t, raw in reader.messages():
+            theirs.setdefault(conn.topic, []).append(bytes(raw))
+    assert ours == theirs and len(ours['/clock']) == 5000

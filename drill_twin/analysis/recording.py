@@ -56,7 +56,7 @@ class Recording:
         return np.interp(js.t, t_used, cmd.columns['omega_ref'])
 
 
-def _decode(layout: JointStateLayout, data: bytes, names: tuple[str, ...], joint_names) -> tuple:
+def _decode(layout: JointStateLayout, data: bytes, names: tuple[str, ...]) -> tuple:
     fast = layout.decode(data)
     if fast is not None:
         return fast
@@ -81,12 +81,12 @@ def read_recording(path: str | Path) -> Recording:
     if js is None:
         raise BagError(f"{bag.path}: no twin topics (no */joint_states among {sorted(bag.topics) or 'no topics'})")
     rows: dict[str, list[tuple]] = {name: [] for name in wanted}
-    for msg in bag.messages(set(wanted)):
-        layout, names = wanted[msg.topic]
+    for topic, _log_time, data in bag.raw_messages(set(wanted)):
+        layout, names = wanted[topic]
         try:
-            rows[msg.topic].append(_decode(layout, msg.data, names, layout.name))
+            rows[topic].append(_decode(layout, data, names))
         except WireError as exc:
-            raise BagError(f'{bag.path}: a message on {msg.topic} does not decode: {exc}') from None
+            raise BagError(f'{bag.path}: a message on {topic} does not decode: {exc}') from None
     series = {}
     for topic, (_, names) in wanted.items():
         arr = np.array(rows[topic], dtype=float).reshape(-1, 2 + len(names))

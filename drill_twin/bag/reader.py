@@ -69,6 +69,20 @@ class Bag:
                 raise BagError(f'{f}: corrupted or truncated MCAP ({_why(exc)}); '
                                'if the recorder was killed, `drill-twin repair` rebuilds it') from None
 
+    def raw_messages(self, topics: set[str]) -> Iterator[tuple[str, int, bytes]]:
+        """(topic, log_time_ns, data) in file order: the quick path of :mod:`.fastread`, falling back
+        to :meth:`messages` for what it does not read (compressed chunks)."""
+        from .fastread import Damaged, Unsupported, iter_messages
+        for f in self.files:
+            try:
+                yield from iter_messages(f, topics)
+            except Unsupported:
+                for m in Bag(self.path, [f], self.topics).messages(topics):
+                    yield m.topic, m.log_time_ns, m.data
+            except (Damaged, struct.error) as exc:
+                raise BagError(f'{f}: corrupted or truncated MCAP ({exc}); '
+                               'if the recorder was killed, `drill-twin repair` rebuilds it') from None
+
     def find(self, suffix: str) -> Topic | None:
         """The topic whose name ends with ``suffix`` (e.g. '/joint_states')."""
         hits = [t for name, t in self.topics.items() if name.endswith(suffix)]
