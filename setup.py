@@ -30,6 +30,7 @@ setup(
             'controller = drill_twin.nodes.controller:main',
             'recorder = drill_twin.nodes.recorder:main',
             'replay = drill_twin.nodes.replay:main',
+            'twin = drill_twin.nodes.twin:main',
             'drill-twin = drill_twin.cli:main',
         ],
     },

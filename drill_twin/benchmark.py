@@ -47,52 +47,21 @@ def bench_monolithic(repeats: int) -> float:
     return cfg.timing.duration_s / statistics.median(walls)
 
 
-def bench_one_process() -> float:
-    """The four node classes in this process on one EventsExecutor (DDS between them all the same)."""
-    import rclpy
-    from rclpy.parameter import Parameter
-
-    from .nodes.base import make_executor
-    from .nodes.controller import ControllerNode
-    from .nodes.friction_compensator import FrictionCompensatorNode
-    from .nodes.plant import PlantNode
-    from .nodes.top_drive import TopDriveNode
-    scenario, records = _records()
-    from .core.config import ros_parameter_file
-    params = ros_parameter_file(with_timing(records, duration_s=scenario.duration_s))
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=_free_domain())
-    try:
-        nodes = []
-        for cls, name in ((PlantNode, 'plant'), (TopDriveNode, 'top_drive'),
-                          (FrictionCompensatorNode, 'friction_compensator'), (ControllerNode, 'controller')):
-            values = params[f'/drill/{name}']['ros__parameters']
-            nodes.append(cls(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()]))
-        executor = make_executor(context)
-        for n in nodes:
-            executor.add_node(n)
-        for n in nodes:
-            n.start()
-        while nodes[0].step < 2:
-            executor.spin_once(timeout_sec=0.05)
-        t0 = time.perf_counter()
-        while not all(n.finished for n in nodes):
-            executor.spin_once(timeout_sec=0.05)
-        wall = time.perf_counter() - t0
-        steps = nodes[0].last_step - 1
-        for n in nodes:
-            n.destroy_node()
-        return steps * records['plant'][TimingParams].dt / wall
-    finally:
-        rclpy.try_shutdown(context=context)
+def bench_one_process() -> tuple[float, float]:
+    """The four nodes composed in one process (``twin``): (loop real-time factor, including start-up)."""
+    return _launched(one_process=True, bag_dir=None)
 
 
 def bench_four_processes(bag_dir: Path | None) -> tuple[float, float]:
     """(loop real-time factor, real-time factor including start-up); recording when ``bag_dir``."""
+    return _launched(one_process=False, bag_dir=bag_dir)
+
+
+def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float]:
     from .launcher import run_scenario
     scenario, records = _records()
     with tempfile.TemporaryDirectory() as d:
-        result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir)
+        result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir, one_process=one_process)
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
     return result.real_time_factor, scenario.duration_s / result.wall_s
@@ -133,7 +102,9 @@ def main(quick: bool = False) -> int:
     print(f'machine: {machine()}')
     print(f'scenario: {SCENARIO} (60 s simulated at 100 Hz, lockstep)')
     print(f'monolithic loop            {bench_monolithic(3 if quick else 10):10.0f}x real time')
-    print(f'four nodes, one process    {bench_one_process():10.1f}x real time (DDS between the nodes)')
+    loop, total = bench_one_process()
+    print(f'four nodes, one process    {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
+          '(composed: in-process delivery)')
     loop, total = bench_four_processes(None)
     print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
     with tempfile.TemporaryDirectory() as d:

@@ -72,12 +72,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     name = args.name or scenario.name
     run_dir = Path(args.log_dir) / name
     print(f'{name}: {scenario.description or scenario.name}')
-    print(f'  four nodes in four processes, namespace /{args.namespace}, logs in {run_dir}/')
+    layout = 'composed in one process' if args.one_process else 'in four processes'
+    print(f'  four nodes {layout}, namespace /{args.namespace}, logs in {run_dir}/')
     bag_dir = None if args.no_record else Path(args.bag_dir) / name
     if bag_dir is not None:
         print(f'  recording to {bag_dir}/')
     result = run_scenario(scenario, records, run_dir, namespace=args.namespace,
-                          progress=None if args.quiet else sys.stdout, bag_dir=bag_dir, overwrite=args.overwrite)
+                          progress=None if args.quiet else sys.stdout, bag_dir=bag_dir, overwrite=args.overwrite,
+                          one_process=args.one_process)
     for m in result.messages:
         print(f'  error: {m}' if result.exit_code else f'  {m}', file=sys.stderr if result.exit_code else sys.stdout)
     if result.summary is not None:
@@ -252,6 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument('--bag-dir', default='bags', help='where run bags go: <bag-dir>/<run>/ (default: bags)')
         s.add_argument('--no-record', action='store_true', help='do not record the run')
         s.add_argument('--overwrite', action='store_true', help='replace an existing bag of the same name')
+        s.add_argument('--one-process', action='store_true',
+                       help='run the four nodes composed in one process (the `twin` executable)')
     scenario_cmd('monolithic', 'run a scenario in this process, without ROS', cmd_monolithic)
     a = sub.add_parser('analyze', help='metrics (printed and JSON) and plots of a recorded run')
     a.add_argument('bag', help='bag directory or .mcap file')
@@ -300,13 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except ConfigError as exc:
-        print(f'drill-twin: error: {exc}', file=sys.stderr)
-        return 2
-    except BagError as exc:
-        print(f'drill-twin: error: {exc}', file=sys.stderr)
-        return 2
-    except BagExistsError as exc:
+    except (ConfigError, BagError, BagExistsError) as exc:   # bad input: one line, exit 2
         print(f'drill-twin: error: {exc}', file=sys.stderr)
         return 2
     except NonFiniteStateError as exc:

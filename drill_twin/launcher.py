@@ -115,9 +115,11 @@ class _Monitor:
 
 def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path, *,
                  namespace: str = 'drill', progress: TextIO | None = None, bag_dir: Path | None = None,
-                 overwrite: bool = False, stop_requested: Callable[[], bool] | None = None) -> RunResult:
+                 overwrite: bool = False, stop_requested: Callable[[], bool] | None = None,
+                 one_process: bool = False) -> RunResult:
     """Run the four nodes on ``records`` until the scenario's duration has been simulated; with
-    ``bag_dir`` a recorder records the run there (an existing bag is refused unless ``overwrite``)."""
+    ``bag_dir`` a recorder records the run there (an existing bag is refused unless ``overwrite``);
+    ``one_process`` runs the four nodes composed in one process (the ``twin`` executable)."""
     if bag_dir is not None:
         prepare_bag_dir_check(bag_dir, overwrite)
     records = with_timing(records, duration_s=scenario.duration_s)
@@ -147,7 +149,8 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
     code = 0
     t0 = time.monotonic()
     try:
-        commands = [(n, node_command(n, params_file, namespace)) for n in NODES] + list(extra_processes or [])
+        twin = ('twin',) if one_process else NODES
+        commands = [(n, node_command(n, params_file, namespace)) for n in twin] + list(extra_processes or [])
         for name, cmd in commands:
             logs[name] = run_dir / f'{name}.log'
             with open(logs[name], 'wb') as log:
@@ -180,11 +183,11 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                     deadline_after_death = now + timing.step_timeout_s + 2.0
             if all(p.poll() is not None for p in procs.values()):
                 break
-            if all(procs[n].poll() is not None for n in NODES):   # the twin is done: let observers finish
+            if all(procs[n].poll() is not None for n in twin):   # the twin is done: let observers finish
                 if twin_done_at is None:
                     twin_done_at = now
                     if timing.clock_mode != 'lockstep':
-                        _signal_all({k: p for k, p in procs.items() if k not in NODES}, signal.SIGINT)
+                        _signal_all({k: p for k, p in procs.items() if k not in twin}, signal.SIGINT)
                 elif now - twin_done_at > 10.0:
                     messages.append('an observer did not finish within 10 s of the twin')
                     break

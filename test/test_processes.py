@@ -56,11 +56,19 @@ def test_lockstep_four_processes_reproduce_the_monolithic_loop(tmp_path, ros_dom
 
 
 def test_realtime_run_keeps_its_rate(tmp_path, ros_domain):
-    _, _, result = launch(tmp_path, '  duration_s: 5.0\n  clock_mode: realtime\n  rate_hz: 100.0\n')
+    s = load_scenario(scenario_file(tmp_path, '  duration_s: 5.0\n  clock_mode: realtime\n  rate_hz: 100.0\n', 'rt'))
+    bag = tmp_path / 'bag'
+    result = run_scenario(s, resolve(CONFIG, s), tmp_path / 'rt', bag_dir=bag)
     assert result.exit_code == 0, result.messages
     assert result.loop_wall_s >= 3.0
     rate = result.loop_sim_s / result.loop_wall_s * 100.0
     assert abs(rate - 100.0) <= 2.0, f'realtime rate {rate:.2f} Hz'
+    # the recorder of a realtime run is ended by SIGINT: its bag is finished and complete
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert sum(1 for _ in reader.messages()) == reader.message_count
+    assert counts['/drill/joint_states'] >= 500
 
 
 def _start(cmd: list[str], **kw) -> subprocess.Popen:
@@ -92,6 +100,17 @@ def _wait_until_running(proc: subprocess.Popen) -> None:
             return
 
 
+def _launch_running(path: Path, logs: Path) -> subprocess.Popen:
+    """`drill-twin run` of a scenario file, returned once its loop is running."""
+    proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs), '--no-record'])
+    try:
+        _wait_until_running(proc)
+    except BaseException:
+        proc.kill()
+        raise
+    return proc
+
+
 def _rest(proc: subprocess.Popen, timeout: float) -> str:
     os.set_blocking(proc.stdout.fileno(), True)
     out, _ = proc.communicate(timeout=timeout)
@@ -114,12 +133,7 @@ def _node_pids(marker: str) -> list[int]:
 def test_launcher_stops_cleanly_on_a_signal(tmp_path, ros_domain, sig):
     path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n', 'long')
     logs = tmp_path / 'logs'
-    proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)])
-    try:
-        _wait_until_running(proc)
-    except BaseException:
-        proc.kill()
-        raise
+    proc = _launch_running(path, logs)
     t0 = time.monotonic()
     proc.send_signal(sig)
     out = _rest(proc, timeout=10.0)
@@ -174,12 +188,7 @@ def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_doma
 def test_killed_peer_times_out_and_fails_the_run(tmp_path, ros_domain):
     path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n  step_timeout_s: 1.0\n', 'kill')
     logs = tmp_path / 'logs'
-    proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs)])
-    try:
-        _wait_until_running(proc)
-    except BaseException:
-        proc.kill()
-        raise
+    proc = _launch_running(path, logs)
     victims = [p for p in _node_pids(str(logs / 'kill')) if 'controller' in Path(f'/proc/{p}/cmdline').read_text()]
     assert len(victims) == 1
     os.kill(victims[0], signal.SIGKILL)
@@ -221,3 +230,20 @@ def test_node_refuses_nan_from_a_parameter_file(tmp_path, ros_domain):
     r = subprocess.run([str(BIN / 'plant'), '--ros-args', '--params-file', str(p)], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 2 and 'k=nan' in r.stderr
+
+
+def test_composed_twin_reproduces_the_monolithic_loop_and_is_recorded(tmp_path, ros_domain):
+    s = load_scenario(scenario_file(tmp_path, '  duration_s: 10.0\n  clock_mode: lockstep\n'
+                                    '  setpoint: {times: [0.0], values: [3.0]}\n', 'composed'))
+    records = resolve(CONFIG, s)
+    bag = tmp_path / 'bag'
+    result = run_scenario(s, records, tmp_path / 'composed', bag_dir=bag, one_process=True)
+    assert result.exit_code == 0, result.messages
+    ref = run_monolithic(twin_config(with_timing(records, duration_s=10.0)))
+    mono = np.column_stack([ref.phi2, ref.phi1, ref.omega2, ref.omega1, ref.t2_applied, ref.t_lob])
+    assert np.abs(result.samples[:, 1:] - mono).max() <= 1e-9
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert all(counts[t] == 1001 for t in ('/drill/joint_states', '/drill/friction_estimate', '/drill/torque_command',
+                                           '/drill/top_drive/state', '/drill/top_drive/armature', '/clock'))

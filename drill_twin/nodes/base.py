@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import gc
 import signal
+from collections import deque
 import sys
 import time
 from dataclasses import dataclass
@@ -74,12 +75,73 @@ class Input:
     misses: int = 0
 
 
+class IntraProcessBus:
+    """Delivery between nodes composed in one process (rclpy has no intra-process transport).
+
+    A composed node's publisher still publishes on DDS for everyone outside, and also posts the
+    same bytes here; composed subscribers take them from here instead of from DDS. Posting only
+    queues: the container drains the queue between executor spins, so no callback runs inside
+    another.
+    """
+
+    def __init__(self) -> None:
+        self.subscribers: dict[str, list[Callable[[tuple], None]]] = {}
+        self.queue: deque[tuple[str, tuple]] = deque()
+
+    def subscribe(self, topic: str, callback: Callable[[tuple], None]) -> None:
+        """``callback`` gets the message's (sec, nanosec, *values) as its publisher encoded them."""
+        self.subscribers.setdefault(topic, []).append(callback)
+
+    def count(self, topic: str) -> int:
+        return len(self.subscribers.get(topic, ()))
+
+    def post(self, topic: str, fields: tuple) -> None:
+        if topic in self.subscribers:
+            self.queue.append((topic, fields))
+
+    def drain(self, limit: int) -> int:
+        """Deliver up to ``limit`` queued messages; returns how many."""
+        n = 0
+        queue, subscribers = self.queue, self.subscribers
+        while queue and n < limit:
+            topic, fields = queue.popleft()
+            for callback in subscribers[topic]:
+                callback(fields)
+            n += 1
+        return n
+
+
+class OutsideListeners:
+    """Composed nodes publish on DDS only while someone outside the process listens (as rclcpp's
+    intra-process comms do). The subscriber count is asked again every ``EVERY`` messages and at
+    step 0, after the start gate, when a run's observers have matched."""
+
+    EVERY = 64
+
+    def __init__(self, pub: Any) -> None:
+        self.pub = pub
+        self.n = 0
+        self.count = pub.get_subscription_count()
+
+    def refresh(self) -> None:
+        self.n, self.count = 0, self.pub.get_subscription_count()
+
+    def __call__(self) -> bool:
+        self.n += 1
+        if self.n >= self.EVERY:
+            self.refresh()
+        return self.count > 0
+
+
 class TwinNode(Node):
     """Base of the plant, top_drive, friction_compensator and controller nodes."""
 
-    def __init__(self, name: str, records: Sequence[type], **kwargs: Any) -> None:
+    def __init__(self, name: str, records: Sequence[type], intra_process_bus: IntraProcessBus | None = None,
+                 **kwargs: Any) -> None:
         kwargs.setdefault('namespace', NAMESPACE)
         super().__init__(name, **kwargs)
+        self.bus = intra_process_bus
+        self._outside: list[OutsideListeners] = []
         warm_up()   # no kernel loading once the clock runs
         self.binding = ParameterBinding(self, [TimingParams, *records])
         recs = self.binding.load()   # raises ParameterError for a bad start-up value
@@ -105,13 +167,9 @@ class TwinNode(Node):
         """Subscribe (raw bytes) to ``topic`` and keep the number ``reading`` takes from it."""
         port = Input(topic=self.resolve_topic_name(topic), by_step={})
         period = self.period_ns
+        index = reading.index
 
-        def on_message(data: bytes) -> None:
-            try:
-                sec, nanosec, value = reading.read(data)
-            except WireError as exc:
-                self.get_logger().warning(f'{port.topic}: message ignored: {exc}', throttle_duration_sec=5.0)
-                return
+        def on_sample(sec: int, nanosec: int, value: float) -> None:
             k = step_of(sec, nanosec, period)
             port.newest = value
             if k > port.newest_step:
@@ -120,7 +178,21 @@ class TwinNode(Node):
                 port.by_step[k] = value
                 self._advance_lockstep()
 
-        self.create_subscription(JointState, topic, on_message, TWIN_QOS, raw=True)
+        def on_message(data: bytes) -> None:
+            try:
+                sec, nanosec, value = reading.read(data)
+            except WireError as exc:
+                self.get_logger().warning(f'{port.topic}: message ignored: {exc}', throttle_duration_sec=5.0)
+                return
+            on_sample(sec, nanosec, value)
+
+        def on_local(fields: tuple) -> None:   # composed: the publisher's own numbers, no decoding
+            on_sample(fields[0], fields[1], fields[index])
+
+        if self.bus is not None:
+            self.bus.subscribe(port.topic, on_local)
+        else:
+            self.create_subscription(JointState, topic, on_message, TWIN_QOS, raw=True)
         self.inputs.append(port)
         return port
 
@@ -129,12 +201,32 @@ class TwinNode(Node):
         pub = self.create_publisher(JointState, topic, TWIN_QOS)
         self.publishers_.append(pub)
         period = self.period_ns
+        bus, name = self.bus, pub.topic_name
 
-        def publish(step: int, values: Sequence[float]) -> None:
+        if bus is None:
+            def publish(step: int, values: Sequence[float]) -> None:
+                sec, nanosec = divmod(step * period, 1_000_000_000)
+                pub.publish(layout.encode(sec, nanosec, values))
+            return publish
+
+        outside = self.outside_listeners(pub)
+
+        def publish_composed(step: int, values: Sequence[float]) -> None:
             sec, nanosec = divmod(step * period, 1_000_000_000)
-            pub.publish(layout.encode(sec, nanosec, values))
+            bus.post(name, (sec, nanosec, *values))
+            if outside():
+                pub.publish(layout.encode(sec, nanosec, values))
 
-        return publish
+        return publish_composed
+
+    def outside_listeners(self, pub: Any) -> OutsideListeners:
+        check = OutsideListeners(pub)
+        self._outside.append(check)
+        return check
+
+    def subscription_count(self, pub: Any) -> int:  # noqa: D401
+        """Subscribers of ``pub``: over DDS and, when composed, in this process."""
+        return pub.get_subscription_count() + (self.bus.count(pub.topic_name) if self.bus is not None else 0)
 
     # --- what subclasses provide
 
@@ -179,6 +271,8 @@ class TwinNode(Node):
             self._advance_lockstep()
 
     def _publish_initial(self) -> None:
+        for check in self._outside:
+            check.refresh()
         self.publish_step(0, None)
         self.step = 1
 
@@ -216,14 +310,17 @@ class TwinNode(Node):
             if not self.start_gate_open():
                 return
             self._publish_initial()
+        inputs = self.inputs
         while not self.finished and self.error is None:
             prev = self.step - 1
-            if prev < 0 or any(prev not in p.by_step for p in self.inputs):
-                return
-            values = [p.by_step.pop(prev) for p in self.inputs]
-            for p in self.inputs:   # drop anything older than what we just used
-                for k in [k for k in p.by_step if k < prev]:
-                    del p.by_step[k]
+            for p in inputs:
+                if prev not in p.by_step:
+                    return
+            values = [p.by_step.pop(prev) for p in inputs]
+            for p in inputs:   # drop anything older than what we just used (rare: duplicates, history)
+                if len(p.by_step) > 8:
+                    for k in [k for k in p.by_step if k < prev]:
+                        del p.by_step[k]
             self._run_step(values)
 
     def _realtime_tick(self) -> None:
@@ -305,6 +402,12 @@ def make_executor(context: Any = None) -> Any:
 
 def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) -> int:
     """Create, start and spin one twin node until it finishes, fails or is stopped; returns an exit code."""
+    return run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[..., TwinNode]], args: list[str] | None = None,
+              composed: bool = False) -> int:
+    """Run twin nodes in this process on one executor; ``composed`` links them by an IntraProcessBus."""
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {'signal': None}
 
@@ -313,11 +416,13 @@ def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) ->
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    node = None
+    bus = IntraProcessBus() if composed else None
+    nodes: list[TwinNode] = []
     code = EXIT_OK
     try:
         try:
-            node = factory()
+            for factory in factories:
+                nodes.append(factory(intra_process_bus=bus) if bus is not None else factory())
         except ParameterError as exc:
             print(f'error: {exc}', file=sys.stderr)
             return EXIT_BAD_PARAMETER
@@ -326,44 +431,62 @@ def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) ->
             print(f'error: {exc}', file=sys.stderr)
             return EXIT_BAD_PARAMETER
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         # the loop makes little cyclic garbage; a full collection every few hundred steps cost ~10 %
         gc.collect()
         gc.freeze()
         gc.set_threshold(50_000, 20, 100)
-        if node.lockstep:
-            node.start()
+
+        def spin(timeout: float) -> None:
+            executor.spin_once(timeout_sec=0.0 if bus is not None and bus.queue else timeout)
+            if bus is not None:
+                bus.drain(2000)
+
+        stopped = lambda: stop['signal'] is not None  # noqa: E731
+        lockstep = nodes[0].lockstep
+        if lockstep:
+            for node in nodes:
+                node.start()
         else:
             # realtime start-up: observers first, then step 0 for everyone, then the clocks together;
             # every node publishes step 0 before it waits for its peers' samples, so none deadlocks
-            spin = lambda t: executor.spin_once(timeout_sec=t)  # noqa: E731
-            stopped = lambda: stop['signal'] is not None  # noqa: E731
-            node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
-            node.start()
-            node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
-            node.restart_clock()
-        while stop['signal'] is None and not node.finished and node.error is None:
-            if node.lockstep:
-                executor.spin_once(timeout_sec=0.05)
-                if node.step == 0:
-                    node._advance_lockstep()   # the start gate opens without a message arriving
-                node.check_timeout()
+            for node in nodes:
+                node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
+            for node in nodes:
+                node.start()
+            for node in nodes:
+                node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
+            for node in nodes:
+                node.restart_clock()
+        while not stopped() and not all(n.finished for n in nodes):
+            failed = next((n for n in nodes if n.error is not None), None)
+            if failed is not None:
+                raise failed.error
+            if lockstep:
+                spin(0.05)
+                for node in nodes:
+                    if node.step == 0:
+                        node._advance_lockstep()   # the start gate opens without a message arriving
+                    node.check_timeout()
             else:
-                executor.spin_once(timeout_sec=min(0.05, node.seconds_to_next_tick()))
-        if node.error is not None:
-            raise node.error
-        if node.finished:
-            node.flush()
+                spin(min([0.05] + [n.seconds_to_next_tick() for n in nodes if not n.finished]))
+        failed = next((n for n in nodes if n.error is not None), None)
+        if failed is not None:
+            raise failed.error
+        if all(n.finished for n in nodes):
+            for node in nodes:
+                node.flush()
     except NodeExit as exc:
-        if node is not None:
-            node.get_logger().error(str(exc))
+        if nodes:
+            nodes[0].get_logger().error(str(exc))
         else:
             print(f'error: {exc}', file=sys.stderr)
         code = exc.code
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return code

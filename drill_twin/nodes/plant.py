@@ -23,13 +23,15 @@ class PlantNode(TwinNode):
         self.joint_states_pub = self.publishers_[-1]
         self.gate_subscribers = r[StartGateParams].joint_states_subscribers
         self.clock_pub = self.create_publisher(Clock, '/clock', TWIN_QOS) if self.lockstep else None
+        self.clock_listened = (self.outside_listeners(self.clock_pub) if self.bus is not None and self.clock_pub
+                               else (lambda: True))
 
     def start_gate_open(self) -> bool:
-        return self.joint_states_pub.get_subscription_count() >= self.gate_subscribers
+        return self.subscription_count(self.joint_states_pub) >= self.gate_subscribers
 
     def start_gate_waiting_for(self) -> str:
         return (f'{self.gate_subscribers} subscribers on {self.joint_states_pub.topic_name} '
-                f'(joint_states_subscribers; {self.joint_states_pub.get_subscription_count()} matched)')
+                f'(joint_states_subscribers; {self.subscription_count(self.joint_states_pub)} matched)')
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
         try:
@@ -37,7 +39,7 @@ class PlantNode(TwinNode):
         except NonFiniteStateError as exc:
             raise NodeExit(EXIT_ERROR, f'step {step}: {exc}; stopping the run') from None
         self.publish_joint_states(step, (s.phi2, s.phi1, s.omega2, s.omega1, s.t2, s.t_lob))
-        if self.clock_pub is not None:
+        if self.clock_pub is not None and self.clock_listened():
             self.clock_pub.publish(encode_clock(*divmod(step * self.period_ns, 1_000_000_000)))
 
 

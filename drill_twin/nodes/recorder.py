@@ -81,7 +81,7 @@ class RecorderNode(Node):
         self.lockstep = self.timing.clock_mode == 'lockstep'
         self.writer = BagWriter(self.params.bag_dir, overwrite=self.params.overwrite)   # may raise BagExistsError
         self.channels: dict[str, int] = {}
-        self.last_step: dict[str, int] = {}
+        self.steps_seen: dict[str, set[int]] = {}   # stepped topic -> the steps received
         self.clock_ns = 0
         self.subscribed: set[str] = set()
         self.parameters: dict[str, dict[str, Any]] = {}
@@ -118,7 +118,11 @@ class RecorderNode(Node):
             return
         waiting = [rel for rel in self._complete_on if rel not in (GATE_TOPIC, '/clock')
                    and self.count_publishers(self.resolve_topic_name(rel)) == 0]
+        if self.lockstep:   # the plant holds step 0 for us: take the parameters of the run first
+            waiting += [n for n in NODES if f'{self.ns}/{n}' not in self.parameters]
         if not waiting or time.monotonic() - self.started > self.timing.startup_timeout_s:
+            if waiting:
+                self.get_logger().warning(f"recording without waiting any longer for: {', '.join(waiting)}")
             self._subscribe(GATE_TOPIC)
 
     def record(self, topic: str, type_name: str, stepped: bool, data: bytes, received: int) -> None:
@@ -131,7 +135,7 @@ class RecorderNode(Node):
             stamp = _stamp_ns(data)
             if type_name == 'rosgraph_msgs/msg/Clock':
                 self.clock_ns = max(self.clock_ns, stamp)
-            self.last_step[topic] = max(self.last_step.get(topic, -1), step_of(0, stamp, self.timing.period_ns))
+            self.steps_seen.setdefault(topic, set()).add(step_of(0, stamp, self.timing.period_ns))
             log_time = stamp if self.lockstep else received
         else:
             log_time = self.clock_ns if self.lockstep else received
@@ -140,11 +144,13 @@ class RecorderNode(Node):
     # --- completion and parameters
 
     def complete(self) -> bool:
-        """Lockstep with a duration: every stepped topic has delivered its last step."""
-        if not self.lockstep or self.timing.duration_s <= 0 or len(self.last_step) < len(self._stepped):
+        """Lockstep with a duration: every topic in complete_topics has delivered every step 0..N
+        (a late subscriber's history may arrive after the newest samples, so the last step alone
+        says nothing)."""
+        if not self.lockstep or self.timing.duration_s <= 0:
             return False
-        last = self.timing.steps
-        return all(self.last_step.get(t, -1) >= last for t in self._stepped)
+        n = self.timing.steps + 1
+        return all(len(self.steps_seen.get(t, ())) >= n for t in self._stepped)
 
     def request_parameters(self) -> None:
         for node in NODES:
@@ -198,11 +204,11 @@ def main(args: list[str] | None = None) -> int:
         while stop['signal'] is None and not node.complete():
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
-            if now - last_poll > 0.2:
+            if now - last_poll > 0.05:
                 last_poll = now
-                node.maybe_open_gate()
                 node.request_parameters()
                 node.collect_parameters()
+                node.maybe_open_gate()
         end = time.monotonic() + 1.0   # parameters still on their way
         while node._param_requests and time.monotonic() < end and stop['signal'] is None:
             executor.spin_once(timeout_sec=0.05)
