@@ -48,8 +48,28 @@ def bench_monolithic(repeats: int) -> float:
 
 
 def bench_one_process() -> tuple[float, float]:
-    """The four nodes composed in one process (``twin``): (loop real-time factor, including start-up)."""
-    return _launched(one_process=True, bag_dir=None)
+    """The four nodes composed in one process (``twin``), nobody else listening: (loop real-time factor,
+    including start-up), from the plant's own timing of steps 1..N."""
+    import re
+    import subprocess
+    import sys
+    scenario, records = _records()
+    from .core.config import ros_parameter_file
+    with tempfile.TemporaryDirectory() as d:
+        params = Path(d) / 'p.yaml'
+        import yaml
+        params.write_text(yaml.safe_dump(ros_parameter_file(with_timing(records, duration_s=scenario.duration_s))))
+        env = dict(os.environ, ROS_DOMAIN_ID=str(_free_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        twin = Path(sys.executable).with_name('twin')
+        t0 = time.perf_counter()
+        r = subprocess.run([str(twin), '--ros-args', '--params-file', str(params), '-r', '__ns:=/drill'],
+                           capture_output=True, text=True, env=env, timeout=600)
+        total = time.perf_counter() - t0
+    m = re.search(r'\[drill\.plant\]: finished (\d+) steps; steps 1\.\.\d+ took ([0-9.]+) s', r.stdout + r.stderr)
+    if r.returncode != 0 or m is None:
+        raise RuntimeError(f'twin failed: {(r.stdout + r.stderr)[-500:]}')
+    steps, loop = int(m.group(1)), float(m.group(2))
+    return (steps - 1) * records['plant'][TimingParams].dt / loop, scenario.duration_s / total
 
 
 def bench_four_processes(bag_dir: Path | None) -> tuple[float, float]:
@@ -104,7 +124,10 @@ def main(quick: bool = False) -> int:
     print(f'monolithic loop            {bench_monolithic(3 if quick else 10):10.0f}x real time')
     loop, total = bench_one_process()
     print(f'four nodes, one process    {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
-          '(composed: in-process delivery)')
+          '(composed `twin`, nobody else listening)')
+    loop, total = _launched(one_process=True, bag_dir=None)
+    print(f'  ... with a DDS observer  {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
+          '(drill-twin run --one-process --no-record: the launcher watches joint_states)')
     loop, total = bench_four_processes(None)
     print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
     with tempfile.TemporaryDirectory() as d:

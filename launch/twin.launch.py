@@ -4,6 +4,7 @@
     ros2 launch drill_twin twin.launch.py clock_mode:=lockstep duration_s:=60.0
     ros2 launch drill_twin twin.launch.py scenario:=paper_pi_compensation
     ros2 launch drill_twin twin.launch.py namespace:=rig2 params_file:=/path/to/my.yaml
+    ros2 launch drill_twin twin.launch.py record:=true bag_dir:=bags/my_run
 
 With ``scenario:=NAME_OR_FILE`` the scenario's parameters are resolved exactly as the project's
 launcher (``drill-twin run``) resolves them, through the same package code.
@@ -43,8 +44,13 @@ def _nodes(context, *args, **kwargs):
                 overrides[name] = value if name == 'clock_mode' else float(value)
         if overrides:
             params.append(overrides)
-    return [Node(package='drill_twin', executable=n, name=n, namespace=namespace, parameters=params,
-                 output='screen', emulate_tty=True) for n in NODES]
+    nodes = [Node(package='drill_twin', executable=n, name=n, namespace=namespace, parameters=params,
+                  output='screen', emulate_tty=True) for n in NODES]
+    if LaunchConfiguration('record').perform(context).lower() in ('true', '1', 'yes'):
+        bag_dir = LaunchConfiguration('bag_dir').perform(context)
+        nodes.append(Node(package='drill_twin', executable='recorder', name='recorder', namespace=namespace,
+                          parameters=params + [{'bag_dir': bag_dir}], output='screen', emulate_tty=True))
+    return nodes
 
 
 def generate_launch_description():
@@ -57,5 +63,7 @@ def generate_launch_description():
         DeclareLaunchArgument('clock_mode', default_value='', description='realtime | lockstep'),
         DeclareLaunchArgument('rate_hz', default_value='', description='exchange rate [Hz]'),
         DeclareLaunchArgument('duration_s', default_value='', description='simulated seconds (0: until stopped)'),
+        DeclareLaunchArgument('record', default_value='false', description='also start a recorder'),
+        DeclareLaunchArgument('bag_dir', default_value='bags/launch', description='where the recorder writes'),
         OpaqueFunction(function=_nodes),
     ])
