@@ -101,12 +101,16 @@ def _write_csv(path: Path, samples, records) -> None:
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
+    args.overwrite = True   # the canonical paper runs replace their own bags from a previous call
     worst = 0
     for name in PAPER_SCENARIOS:
         args.scenario, args.name = name, None
         code = cmd_run(args)
         worst = worst or code
         print()
+    if worst == 0:
+        print('analyse a run: drill-twin analyze bags/paper_pi_compensation; '
+              'the full comparison with the paper: drill-twin report')
     return worst
 
 

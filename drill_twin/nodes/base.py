@@ -224,7 +224,7 @@ class TwinNode(Node):
         self._outside.append(check)
         return check
 
-    def subscription_count(self, pub: Any) -> int:  # noqa: D401
+    def subscription_count(self, pub: Any) -> int:
         """Subscribers of ``pub``: over DDS and, when composed, in this process."""
         return pub.get_subscription_count() + (self.bus.count(pub.topic_name) if self.bus is not None else 0)
 
