@@ -189,7 +189,9 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                     if timing.clock_mode != 'lockstep':
                         _signal_all({k: p for k, p in procs.items() if k not in twin}, signal.SIGINT)
                 elif now - twin_done_at > 10.0:
-                    messages.append('an observer did not finish within 10 s of the twin')
+                    messages.append('an observer did not finish within 10 s of the twin '
+                                    '(the recording is incomplete)')
+                    code = code or 1
                     break
             if deadline_after_death is not None and now > deadline_after_death:
                 messages.append('stopping the nodes still running after a node failed')
@@ -302,7 +304,8 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     clock = '/clock' in recorded.topics
     params[f'/{namespace}/recorder'] = {'ros__parameters': {
         **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
-        'complete_topics': 'joint_states,friction_estimate,torque_command' + (',/clock' if clock else '')}}
+        'complete_topics': 'joint_states,friction_estimate,torque_command' + (',/clock' if clock else ''),
+        'parameter_nodes': 'friction_compensator,controller'}}
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     waits = [f'/{namespace}/joint_states:3'] + (['/clock:1'] if clock else [])
     commands = [(n, node_command(n, params_file, namespace)) for n in ('friction_compensator', 'controller',

@@ -117,10 +117,13 @@ class OutsideListeners:
     step 0, after the start gate, when a run's observers have matched."""
 
     EVERY = 64
+    FIRST = 64   # the first messages always go to DDS: transient-local history then covers an observer
+                 # that matches a moment after step 0
 
     def __init__(self, pub: Any) -> None:
         self.pub = pub
         self.n = 0
+        self.sent = 0
         self.count = pub.get_subscription_count()
 
     def refresh(self) -> None:
@@ -130,6 +133,9 @@ class OutsideListeners:
         self.n += 1
         if self.n >= self.EVERY:
             self.refresh()
+        if self.sent < self.FIRST:
+            self.sent += 1
+            return True
         return self.count > 0
 
 
@@ -298,9 +304,11 @@ class TwinNode(Node):
         for p in self.inputs:
             p.used_step = p.newest_step
 
+    shared_gate: Callable[[], bool] | None = None   # composed: every node waits for the plant's gate
+
     def start_gate_open(self) -> bool:
-        """Lockstep: may step 1 run? (The plant holds it for its observers.)"""
-        return True
+        """Lockstep: may step 0 be published? (The plant holds it for its observers.)"""
+        return True if self.shared_gate is None else self.shared_gate()
 
     def start_gate_waiting_for(self) -> str:
         return ''
@@ -430,6 +438,12 @@ def run_nodes(factories: Sequence[Callable[..., TwinNode]], args: list[str] | No
                 rclpy.exceptions.InvalidParameterTypeException) as exc:
             print(f'error: {exc}', file=sys.stderr)
             return EXIT_BAD_PARAMETER
+        if bus is not None:   # composed: nobody starts before the plant's observers are there
+            plant = next((n for n in nodes if n.get_name() == 'plant'), None)
+            if plant is not None:
+                for node in nodes:
+                    if node is not plant:
+                        node.shared_gate = plant.start_gate_open
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)

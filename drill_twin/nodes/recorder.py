@@ -50,6 +50,8 @@ GATE_TOPIC = 'joint_states'   # subscribed last: the plant starts once it has th
 class RecorderParams:
     bag_dir: str = param('bags/run', '-', 'bag directory; the file is <bag_dir>/<name>_0.mcap', 'chosen')
     overwrite: bool = param(False, '-', 'replace an existing bag in bag_dir', 'chosen')
+    parameter_nodes: str = param(','.join(NODES), '-', 'comma-separated twin nodes whose parameters go into the '
+                                 'bag (lockstep: fetched before joint_states is subscribed)', 'chosen')
     complete_topics: str = param(','.join(t for t, (_, _, s) in TOPICS.items() if s), '-',
                                  'comma-separated stepped topics whose last step (lockstep, duration_s > 0) '
                                  'ends the recording; their publishers are awaited before joint_states', 'chosen')
@@ -93,6 +95,7 @@ class RecorderNode(Node):
             raise ParameterError(f"complete_topics: {', '.join(unknown)} (expected stepped topics among "
                                  f"{', '.join(t for t, (_, _, s) in TOPICS.items() if s)})")
         self._stepped = [self.resolve_topic_name(rel) for rel in self._complete_on]
+        self._parameter_nodes = [n.strip() for n in self.params.parameter_nodes.split(',') if n.strip()]
         for rel in TOPICS:
             if rel != GATE_TOPIC:
                 self._subscribe(rel)
@@ -119,7 +122,7 @@ class RecorderNode(Node):
         waiting = [rel for rel in self._complete_on if rel not in (GATE_TOPIC, '/clock')
                    and self.count_publishers(self.resolve_topic_name(rel)) == 0]
         if self.lockstep:   # the plant holds step 0 for us: take the parameters of the run first
-            waiting += [n for n in NODES if f'{self.ns}/{n}' not in self.parameters]
+            waiting += [n for n in self._parameter_nodes if f'{self.ns}/{n}' not in self.parameters]
         if not waiting or time.monotonic() - self.started > self.timing.startup_timeout_s:
             if waiting:
                 self.get_logger().warning(f"recording without waiting any longer for: {', '.join(waiting)}")
@@ -153,7 +156,7 @@ class RecorderNode(Node):
         return all(len(self.steps_seen.get(t, ())) >= n for t in self._stepped)
 
     def request_parameters(self) -> None:
-        for node in NODES:
+        for node in self._parameter_nodes:
             name = f'{self.ns}/{node}'
             if name in self._param_requests or name in self.parameters:
                 continue
