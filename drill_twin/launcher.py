@@ -26,7 +26,7 @@ from .core.config import NODES, Scenario, ros_parameter_file, with_timing
 from .core.params import StartGateParams, TimingParams
 from .core.summary import RunSummary, summarize
 
-STOP_GRACE_S = 1.5
+STOP_GRACE_S = 1.2   # SIGINT, then SIGKILL: a stop takes under 2 s
 
 
 @dataclass
@@ -46,6 +46,21 @@ class RunResult:
     def real_time_factor(self) -> float:
         """Simulated time per wall time of the loop (start-up excluded)."""
         return self.loop_sim_s / self.loop_wall_s if self.loop_wall_s > 0 else float('nan')
+
+
+def _die_with_parent() -> None:
+    """In the child: get SIGTERM when the launcher dies, even by SIGKILL (Linux PR_SET_PDEATHSIG)."""
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+def _spawn(cmd: list[str], log: Path) -> subprocess.Popen:
+    with open(log, 'wb') as out:
+        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True, preexec_fn=_die_with_parent)
 
 
 def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
@@ -153,9 +168,7 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
         commands = [(n, node_command(n, params_file, namespace)) for n in twin] + list(extra_processes or [])
         for name, cmd in commands:
             logs[name] = run_dir / f'{name}.log'
-            with open(logs[name], 'wb') as log:
-                procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                               start_new_session=True)
+            procs[name] = _spawn(cmd, logs[name])
         last_report = 0.0
         reported_dead: set[str] = set()
         twin_done_at = None
@@ -336,9 +349,7 @@ def _supervise(commands: list[tuple[str, list[str]]], run_dir: Path, timeout_s: 
     code = 0
     try:
         for name, cmd in commands:
-            with open(logs[name], 'wb') as log:
-                procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                               start_new_session=True)
+            procs[name] = _spawn(cmd, logs[name])
         end = time.monotonic() + timeout_s
         while any(p.poll() is None for p in procs.values()):
             if stop['signal'] is not None:

@@ -35,3 +35,28 @@ def rclpy_context(ros_domain: int):
     rclpy.init(context=context)
     yield context
     rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture(autouse=True)
+def no_leftover_processes(request):
+    """After each test, no process started under its tmp_path may live on (killed and reported)."""
+    yield
+    tmp = request.node.funcargs.get('tmp_path')
+    if tmp is None:
+        return
+    marker = str(tmp)
+    import signal as _signal
+    left = []
+    for d in Path('/proc').iterdir():
+        if d.name.isdigit() and int(d.name) != os.getpid():
+            try:
+                if marker in (d / 'cmdline').read_bytes().decode(errors='replace'):
+                    left.append(int(d.name))
+            except OSError:
+                pass
+    for pid in left:
+        try:
+            os.kill(pid, _signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert not left, f'processes left running by the test: {left}'

@@ -115,16 +115,17 @@ def test_existing_bag_is_refused(tmp_path, ros_domain):
     assert metadata_counts(bag) == {'/drill/joint_states': 3000, '/clock': 3000}   # nothing was lost
 
 
-def _pid_of(needle: str, marker: str) -> int:
+def _pid_of(executable: str, marker: str) -> int:
+    """The process running the executable ``executable`` with ``marker`` in its arguments."""
     for d in Path('/proc').iterdir():
         if d.name.isdigit():
             try:
-                cmd = (d / 'cmdline').read_bytes().decode(errors='replace')
+                args = (d / 'cmdline').read_bytes().decode(errors='replace').split('\0')
             except OSError:
                 continue
-            if needle in cmd and marker in cmd:
+            if any(a.endswith('/' + executable) for a in args[:2]) and any(marker in a for a in args):
                 return int(d.name)
-    raise AssertionError(f'no process {needle} with {marker}')
+    raise AssertionError(f'no process {executable} with {marker}')
 
 
 def test_killed_recorder_leaves_a_bag_that_repair_rebuilds(tmp_path, ros_domain):

@@ -189,7 +189,8 @@ def test_killed_peer_times_out_and_fails_the_run(tmp_path, ros_domain):
     path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n  step_timeout_s: 1.0\n', 'kill')
     logs = tmp_path / 'logs'
     proc = _launch_running(path, logs)
-    victims = [p for p in _node_pids(str(logs / 'kill')) if 'controller' in Path(f'/proc/{p}/cmdline').read_text()]
+    victims = [p for p in _node_pids(str(logs / 'kill'))
+               if any(a.endswith('/controller') for a in Path(f'/proc/{p}/cmdline').read_text().split('\0')[:2])]
     assert len(victims) == 1
     os.kill(victims[0], signal.SIGKILL)
     out = _rest(proc, timeout=30.0)
