@@ -137,8 +137,9 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
     ``one_process`` runs the four nodes composed in one process (the ``twin`` executable)."""
     if bag_dir is not None:
         prepare_bag_dir_check(bag_dir, overwrite)
-    records = with_timing(records, duration_s=scenario.duration_s)
-    observers = 1 + (bag_dir is not None)   # the monitor here, and the recorder
+    # every output waits for the recorder; joint_states also for the monitor here
+    records = with_timing(records, duration_s=scenario.duration_s, observers=int(bag_dir is not None))
+    observers = 1 + (bag_dir is not None)
     plant = dict(records['plant'])
     plant[StartGateParams] = StartGateParams(joint_states_subscribers=3 + observers)
     records = {**records, 'plant': plant}
@@ -309,7 +310,7 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
         records[node] = records_for(node, values, origin=f'{bag}: ')
     timing = records['controller'][TimingParams]
     steps = js.count - 1
-    records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt)
+    records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt, observers=1)
     timing = records['controller'][TimingParams]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'

@@ -225,6 +225,9 @@ class TimingParams:
                                'chosen', min=0.01, max=3600.0)
     startup_timeout_s: float = _p(30.0, 's', 'lockstep: longest wall-time wait for the first inputs',
                                   'chosen', min=0.1, max=3600.0)
+    observers: int = _p(0, '-', 'hold step 0 until every output topic has this many subscribers beyond the '
+                        "twin's own (a recorder: 1), so that observers see a run from its first sample",
+                        'chosen', min=0, max=1000)
 
     @property
     def period_ns(self) -> int:

@@ -148,6 +148,7 @@ class TwinNode(Node):
         super().__init__(name, **kwargs)
         self.bus = intra_process_bus
         self._outside: list[OutsideListeners] = []
+        self.gated: list[tuple[Any, int]] = []   # (publisher, twin subscribers): held until matched
         warm_up()   # no kernel loading once the clock runs
         self.binding = ParameterBinding(self, [TimingParams, *records])
         recs = self.binding.load()   # raises ParameterError for a bad start-up value
@@ -202,10 +203,12 @@ class TwinNode(Node):
         self.inputs.append(port)
         return port
 
-    def add_output(self, topic: str, layout: JointStateLayout) -> Callable[[int, Sequence[float]], None]:
-        """A publisher of ``layout`` messages; returns publish(step, values)."""
+    def add_output(self, topic: str, layout: JointStateLayout, peers: int) -> Callable[[int, Sequence[float]], None]:
+        """A publisher of ``layout`` messages that ``peers`` twin nodes subscribe to; returns
+        publish(step, values)."""
         pub = self.create_publisher(JointState, topic, TWIN_QOS)
         self.publishers_.append(pub)
+        self.gated.append((pub, peers))
         period = self.period_ns
         bus, name = self.bus, pub.topic_name
 
@@ -307,11 +310,20 @@ class TwinNode(Node):
     shared_gate: Callable[[], bool] | None = None   # composed: every node waits for the plant's gate
 
     def start_gate_open(self) -> bool:
-        """Lockstep: may step 0 be published? (The plant holds it for its observers.)"""
-        return True if self.shared_gate is None else self.shared_gate()
+        """May step 0 be published? Every output needs its twin subscribers plus ``observers``
+        (transient-local history does not reliably reach a reader that matches later)."""
+        if self.shared_gate is not None and not self.shared_gate():
+            return False
+        return not self._short_outputs()
+
+    def _short_outputs(self) -> list[str]:
+        want = self.timing.observers
+        return [f'{pub.topic_name} ({self.subscription_count(pub)} of {peers + want})'
+                for pub, peers in self.gated if self.subscription_count(pub) < peers + want]
 
     def start_gate_waiting_for(self) -> str:
-        return ''
+        short = self._short_outputs()
+        return ('subscribers on ' + ', '.join(short) + ' (observers)') if short else 'the plant to start'
 
     def _advance_lockstep(self) -> None:
         if self.step == 0:

@@ -22,7 +22,7 @@ class ControllerNode(TwinNode):
         self.device = Controller(r[ControllerParams], r[SetpointParams], self.timing.dt)
         self.clock_input = self.add_input('joint_states', BIT_SPEED)
         self.add_input('friction_estimate', ESTIMATE)
-        self.publish_command = self.add_output('torque_command', TORQUE_COMMAND)
+        self.publish_command = self.add_output('torque_command', TORQUE_COMMAND, peers=1)
         self.create_subscription(Float64, 'speed_setpoint', self.on_setpoint, COMMAND_QOS)
 
     def on_setpoint(self, msg: Float64) -> None:

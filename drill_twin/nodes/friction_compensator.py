@@ -15,7 +15,7 @@ class FrictionCompensatorNode(TwinNode):
         super().__init__('friction_compensator', NODE_RECORDS['friction_compensator'], **kwargs)
         self.device = FrictionCompensator(self.binding.records[FrictionParams])
         self.clock_input = self.add_input('joint_states', BIT_SPEED)
-        self.publish_estimate = self.add_output('friction_estimate', FRICTION_ESTIMATE)
+        self.publish_estimate = self.add_output('friction_estimate', FRICTION_ESTIMATE, peers=1)
 
     def on_parameters_changed(self, records: dict[type, Any]) -> None:
         self.device.model = records[FrictionParams]

@@ -19,19 +19,24 @@ class PlantNode(TwinNode):
         r = self.binding.records
         self.plant = Plant(r[DrillstringParams], r[FrictionParams], r[InitialState], self.timing.dt)
         self.add_input('top_drive/state', DELIVERED)
-        self.publish_joint_states = self.add_output('joint_states', JOINT_STATES)
+        self.publish_joint_states = self.add_output('joint_states', JOINT_STATES, peers=3)
         self.joint_states_pub = self.publishers_[-1]
         self.gate_subscribers = r[StartGateParams].joint_states_subscribers
         self.clock_pub = self.create_publisher(Clock, '/clock', TWIN_QOS) if self.lockstep else None
+        if self.clock_pub is not None:
+            self.gated.append((self.clock_pub, 0))
         self.clock_listened = (self.outside_listeners(self.clock_pub) if self.bus is not None and self.clock_pub
                                else (lambda: True))
 
     def start_gate_open(self) -> bool:
-        return self.subscription_count(self.joint_states_pub) >= self.gate_subscribers
+        return super().start_gate_open() and \
+            self.subscription_count(self.joint_states_pub) >= self.gate_subscribers
 
     def start_gate_waiting_for(self) -> str:
-        return (f'{self.gate_subscribers} subscribers on {self.joint_states_pub.topic_name} '
-                f'(joint_states_subscribers; {self.subscription_count(self.joint_states_pub)} matched)')
+        if self.subscription_count(self.joint_states_pub) < self.gate_subscribers:
+            return (f'{self.gate_subscribers} subscribers on {self.joint_states_pub.topic_name} '
+                    f'(joint_states_subscribers; {self.subscription_count(self.joint_states_pub)} matched)')
+        return super().start_gate_waiting_for()
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
         try:

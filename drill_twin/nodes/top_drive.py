@@ -16,8 +16,8 @@ class TopDriveNode(TwinNode):
         self.device = TopDrive(self.binding.records[DriveParams], self.timing.dt)
         self.add_input('torque_command', COMMAND)
         self.clock_input = self.add_input('joint_states', TABLE_SPEED)
-        self.publish_state = self.add_output('~/state', DRIVE_STATE)
-        self.publish_armature = self.add_output('~/armature', ARMATURE)
+        self.publish_state = self.add_output('~/state', DRIVE_STATE, peers=1)
+        self.publish_armature = self.add_output('~/armature', ARMATURE, peers=0)
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
         if inputs is not None:
