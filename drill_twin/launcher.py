@@ -290,7 +290,7 @@ def _stop_all(procs: dict[str, subprocess.Popen]) -> None:
 
 
 def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, Any]] | None = None,
-            namespace: str = 'drill', overwrite: bool = False, timeout_s: float = 600.0) -> tuple[int, list[str]]:
+            namespace: str = 'drill', overwrite: bool = False, timeout_s: float = 300.0) -> tuple[int, list[str]]:
     """Feed a recorded run's joint_states into a live friction_compensator and controller (lockstep)
     and record what they answer into ``out_bag``. The two nodes start from the parameters recorded in
     the bag, changed by ``sets`` ({node: {parameter: value}}). Returns (exit code, messages)."""
@@ -352,7 +352,15 @@ def _supervise(commands: list[tuple[str, list[str]]], run_dir: Path, timeout_s: 
         for name, cmd in commands:
             procs[name] = _spawn(cmd, logs[name])
         end = time.monotonic() + timeout_s
+        others_done_at = None
         while any(p.poll() is None for p in procs.values()):
+            if all(p.poll() is not None for n, p in procs.items() if n != 'recorder'):
+                others_done_at = others_done_at or time.monotonic()
+                if time.monotonic() - others_done_at > 10.0:
+                    messages.append('the recorder did not finish within 10 s of the others '
+                                    '(the recording is incomplete)')
+                    code = 1
+                    break
             if stop['signal'] is not None:
                 messages.append(f'stopped by signal {stop["signal"]}')
                 code = 130
