@@ -205,7 +205,7 @@ def cmd_redrive(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     """Run the paper's experiments through the four-process twin, record, analyse, write the report."""
     from .analysis.recording import read_recording
-    from .analysis.report import PAPER_RUNS, base_config, write_report
+    from .analysis.report import PAPER_RUNS, write_report
     from .launcher import run_scenario
     out = Path(args.out)
     recs, wall = {}, {}
@@ -223,8 +223,8 @@ def cmd_report(args: argparse.Namespace) -> int:
             return result.exit_code
         recs[name] = read_recording(bag)
         wall[name] = result.wall_s
-    report = write_report(recs, out, base_config(resolve(params, load_scenario(scenario_path(PAPER_RUNS[2])))),
-                          wall)
+    base = twin_config(resolve(params, load_scenario(scenario_path(PAPER_RUNS[2]))))
+    report = write_report(recs, out, base, wall)
     print(f'wrote {report} (figures beside it)')
     return 0
 

@@ -87,9 +87,6 @@ class _Monitor:
         self.rows: dict[int, tuple[float, ...]] = {}
         self.arrivals: list[tuple[float, int]] = []   # (monotonic receive time, step)
         self.newest = -1
-        self.first_wall: float | None = None   # monotonic time of the first sample received
-        self.first_step = 0
-        self.newest_wall: float | None = None
 
         def on_joint_states(data: bytes) -> None:
             fields = JOINT_STATES.decode(data)
@@ -98,12 +95,8 @@ class _Monitor:
                 fields = (m.sec, m.nanosec, *m.position, *m.velocity, *m.effort)
             k = step_of(fields[0], fields[1], period_ns)
             self.rows[k] = (k, *fields[2:])
-            now = time.monotonic()
-            self.arrivals.append((now, k))
-            if self.first_wall is None:
-                self.first_step, self.first_wall = k, now
-            if k > self.newest:
-                self.newest, self.newest_wall = k, now
+            self.arrivals.append((time.monotonic(), k))
+            self.newest = max(self.newest, k)
 
         self.node.create_subscription(JointState, 'joint_states', on_joint_states, OBSERVER_QOS, raw=True)
         self.executor = make_executor(self.context)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.params import ControllerParams, SetpointParams, TimingParams
+from ..core.params import SetpointParams
 from ..core.summary import STUCK_SPEED
 from ..core.twin import TwinConfig, run_monolithic
 from .analyze import _fmt, compare_table, metrics_of
@@ -147,12 +147,3 @@ def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wa
     report = out_dir / 'report.md'
     report.write_text('\n'.join(lines))
     return report
-
-
-def base_config(records: dict[str, dict[type, Any]]) -> TwinConfig:
-    from ..core.config import twin_config
-    cfg = twin_config(records)
-    return replace(cfg, controller=replace(cfg.controller, **{k: getattr(ControllerParams(), k)
-                                                              for k in ('kp', 'ki', 'error_sign')}),
-                   timing=replace(cfg.timing, clock_mode='lockstep') if isinstance(cfg.timing, TimingParams)
-                   else cfg.timing)
