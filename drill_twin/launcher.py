@@ -21,6 +21,7 @@ from typing import Any, Callable, TextIO
 import numpy as np
 import yaml
 
+from . import dds
 from .bag.writer import prepare_bag_dir_check
 from .core.config import NODES, Scenario, ros_parameter_file, with_timing
 from .core.params import StartGateParams, TimingParams
@@ -82,6 +83,7 @@ class _Monitor:
         from .wire import decode_joint_state
         self.rclpy = rclpy
         self.context = rclpy.Context()
+        dds.configure()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node('launcher_monitor', namespace=namespace, context=self.context)
         self.rows: dict[int, tuple[float, ...]] = {}

@@ -8,6 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from drill_twin import dds
+
+dds.configure()   # drill_twin's Fast DDS profile for the test process too (its own rclpy nodes)
+
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 _domains = itertools.count()

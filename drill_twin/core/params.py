@@ -228,6 +228,9 @@ class TimingParams:
     observers: int = _p(0, '-', 'hold step 0 until every output topic has this many subscribers beyond the '
                         "twin's own (a recorder: 1), so that observers see a run from its first sample",
                         'chosen', min=0, max=1000)
+    ack_timeout_s: float = _p(30.0, 's', 'end of a run: longest wait for every reliable subscriber to acknowledge '
+                              'every sample; past it the node reports the loss and exits 1', 'chosen',
+                              min=0.0, max=3600.0)
 
     @property
     def period_ns(self) -> int:

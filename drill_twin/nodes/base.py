@@ -28,6 +28,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt64
 
+from .. import dds
 from ..core.params import ParameterError, TimingParams
 from ..core.twin import warm_up
 from ..wire import JointStateLayout, WireError
@@ -35,16 +36,27 @@ from .params import ParameterBinding
 
 NAMESPACE = 'drill'
 
-# Twin topics: reliable and transient-local, so that a node or observer started late still gets
-# step 0; the history of 2000 samples (20 s at 100 Hz) lets an observer lag that far without loss.
-TWIN_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Twin topics are reliable and volatile: a late subscriber (``ros2 topic echo``) sees the present, not
+# a replayed history. Lockstep keeps every sample until each subscriber has it (keep-all; with
+# drill_twin's Fast DDS profile the history has no size limit), so a slow or stalled observer delays
+# nothing and loses nothing; the start gate holds step 0 until every subscriber has matched. Realtime
+# keeps the newest REALTIME_DEPTH samples (1 s at 100 Hz) for a subscriber that lags.
+REALTIME_DEPTH = 100
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REALTIME_DEPTH,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 # Observers (monitor, recorder) that must not lose a sample while they lag behind the twin.
-OBSERVER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+OBSERVER_QOS = LOCKSTEP_QOS
 # Operator input (``ros2 topic pub`` defaults): reliable, volatile.
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
+
+
+def twin_qos(lockstep: bool) -> QoSProfile:
+    """QoS of the twin's stepped topics (publishers and subscribers alike)."""
+    return LOCKSTEP_QOS if lockstep else REALTIME_QOS
+
 
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
@@ -156,6 +168,7 @@ class TwinNode(Node):
         self.binding.on_change = self.on_parameters_changed
         self.period_ns = self.timing.period_ns
         self.lockstep = self.timing.clock_mode == 'lockstep'
+        self.qos = twin_qos(self.lockstep)
         self.last_step = self.timing.steps if self.timing.duration_s > 0 else None
         self.inputs: list[Input] = []
         self.clock_input: Input | None = None   # realtime: whose sample time output stamps follow
@@ -199,14 +212,14 @@ class TwinNode(Node):
         if self.bus is not None:
             self.bus.subscribe(port.topic, on_local)
         else:
-            self.create_subscription(JointState, topic, on_message, TWIN_QOS, raw=True)
+            self.create_subscription(JointState, topic, on_message, self.qos, raw=True)
         self.inputs.append(port)
         return port
 
     def add_output(self, topic: str, layout: JointStateLayout, peers: int) -> Callable[[int, Sequence[float]], None]:
         """A publisher of ``layout`` messages that ``peers`` twin nodes subscribe to; returns
         publish(step, values)."""
-        pub = self.create_publisher(JointState, topic, TWIN_QOS)
+        pub = self.create_publisher(JointState, topic, self.qos)
         self.publishers_.append(pub)
         self.gated.append((pub, peers))
         period = self.period_ns
@@ -272,7 +285,7 @@ class TwinNode(Node):
         self.last_progress = time.monotonic()
         if not self.lockstep:
             self._publish_initial()
-            self._misses_pub = self.create_publisher(UInt64, '~/input_misses', TWIN_QOS)
+            self._misses_pub = self.create_publisher(UInt64, '~/input_misses', self.qos)
             self.create_timer(1.0, self._report_misses)
             self.overruns = 0
             self.restart_clock()
@@ -404,11 +417,17 @@ class TwinNode(Node):
                 f'lockstep step {self.step} timed out after {limit:g} s waiting for step {self.step - 1} on '
                 f"{', '.join(self.missing_topics())}"))
 
-    def flush(self, timeout_s: float = 2.0) -> None:
-        """Wait (bounded) until every subscriber acknowledged what this node published."""
+    def unacknowledged_topics(self, timeout_s: float) -> list[str]:
+        """Wait (at most ``timeout_s`` in all) until every reliable subscriber acknowledged every
+        sample this node published; returns the topics where one did not."""
         from rclpy.duration import Duration
+        end = time.monotonic() + timeout_s
+        late = []
         for pub in self.publishers_:
-            pub.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
+            left = max(0.0, end - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        return late
 
 
 def make_executor(context: Any = None) -> Any:
@@ -428,6 +447,7 @@ def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) ->
 def run_nodes(factories: Sequence[Callable[..., TwinNode]], args: list[str] | None = None,
               composed: bool = False) -> int:
     """Run twin nodes in this process on one executor; ``composed`` links them by an IntraProcessBus."""
+    dds.configure()
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {'signal': None}
 
@@ -501,8 +521,11 @@ def run_nodes(factories: Sequence[Callable[..., TwinNode]], args: list[str] | No
         if failed is not None:
             raise failed.error
         if all(n.finished for n in nodes):
-            for node in nodes:
-                node.flush()
+            for node in nodes:   # exiting now would take unacknowledged samples with us
+                late = node.unacknowledged_topics(node.timing.ack_timeout_s)
+                if late:
+                    raise NodeExit(EXIT_ERROR, f"a subscriber of {', '.join(late)} did not acknowledge every "
+                                   f'sample within ack_timeout_s = {node.timing.ack_timeout_s:g} s: it lost samples')
     except NodeExit as exc:
         if nodes:
             nodes[0].get_logger().error(str(exc))

@@ -8,7 +8,7 @@ from rosgraph_msgs.msg import Clock
 from ..core.config import NODE_RECORDS
 from ..core.params import DrillstringParams, FrictionParams, InitialState, StartGateParams
 from ..core.twin import NonFiniteStateError, Plant
-from .base import EXIT_ERROR, TWIN_QOS, NodeExit, TwinNode, run_node
+from .base import EXIT_ERROR, NodeExit, TwinNode, run_node
 from ..wire import encode_clock
 from .messages import DELIVERED, JOINT_STATES
 
@@ -22,7 +22,7 @@ class PlantNode(TwinNode):
         self.publish_joint_states = self.add_output('joint_states', JOINT_STATES, peers=3)
         self.joint_states_pub = self.publishers_[-1]
         self.gate_subscribers = r[StartGateParams].joint_states_subscribers
-        self.clock_pub = self.create_publisher(Clock, '/clock', TWIN_QOS) if self.lockstep else None
+        self.clock_pub = self.create_publisher(Clock, '/clock', self.qos) if self.lockstep else None
         if self.clock_pub is not None:
             self.gated.append((self.clock_pub, 0))
         self.clock_listened = (self.outside_listeners(self.clock_pub) if self.bus is not None and self.clock_pub

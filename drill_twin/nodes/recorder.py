@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt64
 
+from .. import dds
 from ..bag.writer import BagExistsError, BagWriter, qos_profile
 from ..core.config import NODES
 from ..core.params import ParameterError, TimingParams, param
@@ -189,6 +190,7 @@ def _value(v: Any) -> Any:
 
 
 def main(args: list[str] | None = None) -> int:
+    dds.configure()
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {'signal': None}
     for s in (signal.SIGINT, signal.SIGTERM):

@@ -27,9 +27,10 @@ from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from .. import dds
 from ..bag.reader import Bag, BagError, open_bag
 from ..wire import JointStateLayout, encode_clock
-from .base import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, EXIT_TIMEOUT, TWIN_QOS, make_executor, step_of
+from .base import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, EXIT_TIMEOUT, LOCKSTEP_QOS, make_executor, step_of
 
 REDRIVE_LEAD = 50         # --redrive: steps joint_states may run ahead of the controller's commands
 
@@ -122,7 +123,7 @@ class Replayer:
         self.synth_clock = None
         if not args.no_clock and '/clock' not in bag.topics:
             from rosgraph_msgs.msg import Clock
-            self.synth_clock = node.create_publisher(Clock, '/clock', TWIN_QOS)
+            self.synth_clock = node.create_publisher(Clock, '/clock', LOCKSTEP_QOS)
         self.commands_seen = -1
         self.period_ns = 0
         if args.redrive:
@@ -133,7 +134,7 @@ class Replayer:
                 sec, nanosec = JointStateLayout.stamp(data)
                 self.commands_seen = max(self.commands_seen, step_of(sec, nanosec, self.period_ns))
 
-            node.create_subscription(JointState, self.command_topic, on_command, TWIN_QOS, raw=True)
+            node.create_subscription(JointState, self.command_topic, on_command, LOCKSTEP_QOS, raw=True)
         self.published = 0
 
     def all_publishers(self) -> list:
@@ -161,6 +162,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     # ours: everything before --ros-args (FROM:=TO would otherwise be taken as an old-style rcl remap)
     cut = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     args = parse_args(argv[1:cut])
+    dds.configure()
     rclpy.init(args=argv[:1] + argv[cut:], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {'signal': None}
     for s in (signal.SIGINT, signal.SIGTERM):
