@@ -1,8 +1,12 @@
+import runpy
+from pathlib import Path
 from glob import glob
 
 from setuptools import find_packages, setup
 
 package_name = 'drill_twin'
+# one executable per device of the wiring table (plain data: read without importing the package)
+DEVICES = runpy.run_path(str(Path(__file__).resolve().parent / 'drill_twin' / 'core' / 'wiring.py'))['TWIN'].names
 
 setup(
     name=package_name,
@@ -25,10 +29,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'plant = drill_twin.nodes.plant:main',
-            'top_drive = drill_twin.nodes.top_drive:main',
-            'friction_compensator = drill_twin.nodes.friction_compensator:main',
-            'controller = drill_twin.nodes.controller:main',
+            *(f'{name} = drill_twin.nodes.twin_runner:device_main' for name in DEVICES),
             'recorder = drill_twin.nodes.recorder:main',
             'replay = drill_twin.nodes.replay:main',
             'twin = drill_twin.nodes.twin:main',

@@ -24,6 +24,7 @@ import yaml
 from . import dds
 from .bag.writer import prepare_bag_dir_check
 from .core.config import NODES, Scenario, ros_parameter_file, with_timing
+from .core.wiring import TWIN
 from .core.params import StartGateParams, TimingParams
 from .core.summary import RunSummary, summarize
 
@@ -67,7 +68,9 @@ def _spawn(cmd: list[str], log: Path) -> subprocess.Popen:
 def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
     """The command that starts one node, as ``ros2 run drill_twin <node>`` would."""
     exe = Path(sys.executable).with_name(node)
-    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', f'drill_twin.nodes.{node}']
+    module = 'twin_runner' if node in TWIN.names else node
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', f'drill_twin.nodes.{module}'] + \
+        ([node] if node in TWIN.names else [])
     return cmd + ['--ros-args', '--params-file', str(params_file), '-r', f'__ns:=/{namespace}']
 
 
@@ -78,9 +81,12 @@ class _Monitor:
         import rclpy
         from sensor_msgs.msg import JointState
 
-        from .nodes.base import OBSERVER_QOS, make_executor, step_of
-        from .nodes.messages import JOINT_STATES
-        from .wire import decode_joint_state
+        from .interface.topics import decode
+        from .nodes import qos
+        from .nodes.runtime import make_executor
+        from .nodes.stepping import step_of
+        from .wire import WireError
+        topic = TWIN.carrier('omega1')
         self.rclpy = rclpy
         self.context = rclpy.Context()
         dds.configure()
@@ -91,16 +97,16 @@ class _Monitor:
         self.newest = -1
 
         def on_joint_states(data: bytes) -> None:
-            fields = JOINT_STATES.decode(data)
-            if fields is None:
-                m = decode_joint_state(data)
-                fields = (m.sec, m.nanosec, *m.position, *m.velocity, *m.effort)
+            try:
+                fields = decode(topic, data)
+            except WireError:
+                return
             k = step_of(fields[0], fields[1], period_ns)
             self.rows[k] = (k, *fields[2:])
             self.arrivals.append((time.monotonic(), k))
             self.newest = max(self.newest, k)
 
-        self.node.create_subscription(JointState, 'joint_states', on_joint_states, OBSERVER_QOS, raw=True)
+        self.node.create_subscription(JointState, topic.name, on_joint_states, qos.OBSERVER, raw=True)
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
 
@@ -135,10 +141,11 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
     # every output waits for the recorder; joint_states also for the monitor here
     records = with_timing(records, duration_s=scenario.duration_s, observers=int(bag_dir is not None))
     observers = 1 + (bag_dir is not None)
-    plant = dict(records['plant'])
-    plant[StartGateParams] = StartGateParams(joint_states_subscribers=3 + observers)
-    records = {**records, 'plant': plant}
-    timing: TimingParams = records['plant'][TimingParams]
+    source = dict(records[TWIN.clock_source])
+    gate = TWIN.published_by(TWIN.clock_source)[0]
+    source[StartGateParams] = StartGateParams(joint_states_subscribers=len(TWIN.subscribers(gate)) + observers)
+    records = {**records, TWIN.clock_source: source}
+    timing: TimingParams = records[TWIN.clock_source][TimingParams]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
     params = ros_parameter_file(records, namespace)
@@ -298,30 +305,42 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
         raise BagError(f'{bag}: no */joint_states to re-drive with')
     snapshot = _parameter_snapshot(bag)
     records = {}
-    for node in ('friction_compensator', 'controller'):
+    nodes = redriven_devices()
+    for node in nodes:
         values = dict(snapshot.get(f'{js.name.rsplit("/", 1)[0]}/{node}', {}))
         values.update((sets or {}).get(node, {}))
         values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items()}
         records[node] = records_for(node, values, origin=f'{bag}: ')
-    timing = records['controller'][TimingParams]
+    timing = records[nodes[0]][TimingParams]
     steps = js.count - 1
     records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt, observers=1)
-    timing = records['controller'][TimingParams]
+    timing = records[nodes[0]][TimingParams]
+    source_topic = TWIN.published_by(TWIN.clock_source)[0]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
     params = ros_parameter_file(records, namespace)
     clock = '/clock' in recorded.topics
     params[f'/{namespace}/recorder'] = {'ros__parameters': {
         **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
-        'complete_topics': 'joint_states,friction_estimate,torque_command' + (',/clock' if clock else ''),
-        'parameter_nodes': 'friction_compensator,controller'}}
+        'complete_topics': ','.join([source_topic.name, *(t.name for n in nodes for t in TWIN.published_by(n))]
+                                    + (['/clock'] if clock else [])),
+        'parameter_nodes': ','.join(nodes)}}
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
-    waits = [f'/{namespace}/joint_states:3'] + (['/clock:1'] if clock else [])
-    commands = [(n, node_command(n, params_file, namespace)) for n in ('friction_compensator', 'controller',
-                                                                      'recorder')]
+    readers = sum(n in nodes for n in TWIN.subscribers(source_topic)) + 1   # + the recorder
+    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + (['/clock:1'] if clock else [])
+    commands = [(n, node_command(n, params_file, namespace)) for n in (*nodes, 'recorder')]
     commands.append(('replay', node_command('replay', params_file, namespace)[:1]
                      + [str(bag), '--redrive', '--wait-for', *waits]))
     return _supervise(commands, run_dir, timeout_s)
+
+
+def redriven_devices() -> tuple[str, ...]:
+    """The devices a re-drive runs: those fed by the clock source (the plant) that do not feed it back
+    directly (the drive does): the compensator and the controller."""
+    source = TWIN.clock_source
+    feeds_source = {t.publisher for t in TWIN.subscribed_by(source)}
+    fed = {n for t in TWIN.published_by(source) for n in TWIN.subscribers(t)}
+    return tuple(n for n in TWIN.names if n in fed and n not in feeds_source and n != source)
 
 
 def _parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:

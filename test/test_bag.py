@@ -16,10 +16,14 @@ from rosbags.typesys import Stores, get_typestore
 from conftest import BIN, ROOT
 from drill_twin.bag.reader import BagError, open_bag
 from drill_twin.bag.repair import repair_bag
-from drill_twin.bag.writer import BagExistsError, BagWriter, qos_profile
+from drill_twin.bag.writer import BagExistsError, BagWriter
+from drill_twin.interface.qos import qos_profile
 from drill_twin.core.config import load_scenario, resolve
 from drill_twin.launcher import run_scenario
-from drill_twin.nodes.messages import JOINT_STATES
+from drill_twin.core.wiring import TWIN
+from drill_twin.interface.topics import layout
+
+JOINT_STATES = layout(TWIN.carrier('omega1'))
 from drill_twin.wire import encode_clock
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

@@ -5,11 +5,38 @@ import math
 
 import pytest
 
+from drill_twin.core.controller import CONTROLLER
+from drill_twin.core.drive import TOP_DRIVE
 from drill_twin.core.params import ControllerParams, DriveParams, SetpointParams
 from drill_twin.core.setpoint import SetpointProfile
-from drill_twin.core.twin import Controller, TopDrive
 
 DP = DriveParams()
+
+
+class TopDrive:
+    """The top_drive device stepped directly: torque command [N m] and table speed [rad/s] in."""
+
+    def __init__(self, params: DriveParams, dt: float) -> None:
+        self.s = TOP_DRIVE.instance({DriveParams: params}, dt)
+
+    def step(self, command: float, omega2: float) -> None:
+        self.s.step(0.0, [command, omega2])
+
+    torque = property(lambda self: self.s.value('t2_delivered'))
+    current = property(lambda self: self.s.value('current'))
+    voltage = property(lambda self: self.s.value('voltage'))
+
+
+class Controller:
+    """The controller device stepped directly; returns the torque command [N m]."""
+
+    def __init__(self, params: ControllerParams, setpoint: SetpointParams, dt: float) -> None:
+        self.s = CONTROLLER.instance({ControllerParams: params, SetpointParams: setpoint}, dt)
+
+    def step(self, omega1: float, t_lob_hat: float, t_sample: float) -> float:
+        return float(self.s.step(t_sample, [omega1, t_lob_hat])[0])
+
+    integral = property(lambda self: float(self.s.x[0]))
 
 
 def test_drive_follows_torque_command_as_first_order_lag():

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import ast
 import os
+import sys
 import shutil
 import subprocess
 from pathlib import Path
@@ -59,10 +60,71 @@ def test_installed_executable_runs_and_finds_its_share(installed, ros_domain):
     assert Path(module).is_relative_to(site)
 
 
-def test_launch_file_starts_the_same_executables():
-    tree = ast.parse((ROOT / 'launch' / 'twin.launch.py').read_text())
-    nodes = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign) and getattr(n.targets[0], 'id', '') == 'NODES')
-    assert tuple(ast.literal_eval(nodes.value)) == EXECUTABLES
-    setup = (ROOT / 'setup.py').read_text()
+def test_every_device_of_the_wiring_is_an_executable():
+    from drill_twin.core.wiring import TWIN
+    assert TWIN.names == EXECUTABLES
     for exe in EXECUTABLES:
-        assert f"'{exe} = drill_twin.nodes.{exe}:main'" in setup
+        assert 'drill_twin.nodes.twin_runner import device_main' in (BIN / exe).read_text()
+
+
+def _fake_launch_modules(monkeypatch, made):
+    """Stand-ins for launch, launch_ros and ament_index (not installable here) that record what the
+    launch file asks of them."""
+    import types
+
+    class Recorded:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+            made.append(self)
+
+    class LaunchConfiguration:
+        def __init__(self, name):
+            self.name = name
+
+        def perform(self, context):
+            return context.get(self.name, '')
+
+    modules = {
+        'launch': types.SimpleNamespace(LaunchDescription=Recorded),
+        'launch.actions': types.SimpleNamespace(DeclareLaunchArgument=Recorded, OpaqueFunction=Recorded),
+        'launch.substitutions': types.SimpleNamespace(LaunchConfiguration=LaunchConfiguration),
+        'launch_ros.actions': types.SimpleNamespace(Node=Recorded),
+        'ament_index_python.packages': types.SimpleNamespace(get_package_share_directory=lambda _p: str(ROOT)),
+    }
+    for name, module in modules.items():
+        monkeypatch.setitem(sys.modules, name, module)
+
+
+def test_launch_file_starts_the_wirings_nodes_and_a_configured_recorder(monkeypatch, tmp_path):
+    import runpy
+    made = []
+    _fake_launch_modules(monkeypatch, made)
+    launch = runpy.run_path(str(ROOT / 'launch' / 'twin.launch.py'))
+    description = launch['generate_launch_description']()
+    declared = {d.args[0]: d.kwargs['default_value'] for d in description.args[0][:-1]}
+    assert declared['namespace'] == 'drill' and declared['record'] == 'false'
+    opaque = description.args[0][-1]
+    made.clear()
+    context = {**declared, 'scenario': 'paper_pi_compensation', 'record': 'true', 'namespace': 'rig2',
+               'bag_dir': str(tmp_path / 'bag')}
+    nodes = opaque.kwargs['function'](context)
+    assert [n.kwargs['executable'] for n in nodes] == [*EXECUTABLES, 'recorder']
+    params = {n.kwargs['name']: n.kwargs['parameters'][0] for n in nodes}
+    assert all(n.kwargs['namespace'] == 'rig2' for n in nodes)
+    assert params['plant']['clock_mode'] == 'lockstep' and params['plant']['duration_s'] == 60.0
+    assert params['plant']['observers'] == 1 and params['plant']['joint_states_subscribers'] == 4
+    assert params['recorder']['clock_mode'] == 'lockstep' and params['recorder']['duration_s'] == 60.0
+    assert params['recorder']['bag_dir'] == str(tmp_path / 'bag')
+    assert params['controller']['kp'] == 2.0
+    assert not list(tmp_path.iterdir())   # nothing written
+
+
+def test_explicit_launch_arguments_override_the_scenario():
+    from drill_twin.launch_plan import launch_nodes
+    nodes = launch_nodes(ROOT, scenario='paper_pi_compensation', clock_mode='realtime', duration_s='5')
+    plant = next(n for n in nodes if n.name == 'plant')
+    assert plant.parameters['clock_mode'] == 'realtime' and plant.parameters['duration_s'] == 5.0
+    assert [n.name for n in nodes] == list(EXECUTABLES)
+    from drill_twin.core.params import ParameterError
+    with pytest.raises(ParameterError, match='clock_mode'):
+        launch_nodes(ROOT, clock_mode='fast')

@@ -7,7 +7,8 @@ from scipy.integrate import solve_ivp
 
 from drill_twin.core.friction import t_lob
 from drill_twin.core.params import DrillstringParams, FrictionParams, InitialState
-from drill_twin.core.twin import NonFiniteStateError, Plant
+from drill_twin.core.device import NonFiniteStateError
+from drill_twin.core.plant import PLANT
 
 D, F = DrillstringParams(), FrictionParams()
 
@@ -28,9 +29,9 @@ def test_integrator_tracks_reference_through_stick_slip(rate_hz):
     t2 = 425.0 * 4.0          # open loop at Omega_ref = 4 rad/s: stick-slip from the first cycle
     t_end = 25.0
     dt = 1.0 / rate_hz
-    plant = Plant(D, F, InitialState(), dt)
+    plant = PLANT.instance({DrillstringParams: D, FrictionParams: F, InitialState: InitialState()}, dt)
     n = int(round(t_end / dt))
-    got = np.array([[plant.step(t2).phi1, plant.omega1, plant.phi, plant.omega2] for _ in range(n)])
+    got = np.array([plant.step(0.0, [t2]) is not None and plant.x[:4].copy() for _ in range(n)])  # phi1, w1, phi, w2
     ref = reference(t2, t_end, dt * np.arange(1, n + 1))
     w1 = ref[:, 1]
     assert w1.min() < 0.02 and w1.max() > 5.0      # the episode really sticks and slips
@@ -44,6 +45,7 @@ def test_integrator_tracks_reference_through_stick_slip(rate_hz):
 
 
 def test_integrator_refuses_a_non_finite_state():
-    plant = Plant(DrillstringParams(j1=1e-300), F, InitialState(omega1_0=1.0), 0.01)
+    plant = PLANT.instance({DrillstringParams: DrillstringParams(j1=1e-300), FrictionParams: F,
+                            InitialState: InitialState(omega1_0=1.0)}, 0.01)
     with pytest.raises(NonFiniteStateError, match='not finite'):
-        plant.step(1e308)
+        plant.step(0.0, [1e308])

@@ -7,10 +7,17 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from drill_twin.core.params import ParameterError
-from drill_twin.nodes.base import NodeExit
-from drill_twin.nodes.controller import ControllerNode
-from drill_twin.nodes.plant import PlantNode
+from drill_twin.core.params import ControllerParams, DrillstringParams, ParameterError
+from drill_twin.nodes.device_node import DeviceNode
+from drill_twin.nodes.runtime import NodeExit
+
+
+def ControllerNode(**kwargs):  # noqa: N802 - the controller device's node
+    return DeviceNode('controller', **kwargs)
+
+
+def PlantNode(**kwargs):  # noqa: N802
+    return DeviceNode('plant', **kwargs)
 
 
 def set_remotely(context, target_name: str, params: list[Parameter], *nodes):
@@ -36,15 +43,16 @@ def test_runtime_change_is_validated_and_applied(rclpy_context):
         (bad,) = set_remotely(rclpy_context, '/drill/controller', [Parameter('kp', value=-1.0)], node)
         assert not bad.successful
         assert 'kp' in bad.reason
-        assert node.device.params.kp == 2.0                      # the running controller is unaffected
+        assert node.state.records[ControllerParams].kp == 2.0                      # the running controller is unaffected
         (nan,) = set_remotely(rclpy_context, '/drill/controller', [Parameter('ki', value=float('nan'))], node)
         assert not nan.successful and 'ki' in nan.reason
         (good,) = set_remotely(rclpy_context, '/drill/controller', [Parameter('kp', value=30.0)], node)
         assert good.successful
-        assert node.device.params.kp == 30.0
+        assert node.state.records[ControllerParams].kp == 30.0
         (sp,) = set_remotely(rclpy_context, '/drill/controller',
                              [Parameter('setpoint_values', value=[4.0])], node)
-        assert sp.successful and node.device.profile(5.0) == 4.0
+        assert sp.successful and node.state.step(5.0, [0.0, 0.0]) is not None
+        assert node.state.value('omega_ref') == 4.0
         (mode,) = set_remotely(rclpy_context, '/drill/controller', [Parameter('mode', value='pid')], node)
         assert not mode.successful and "'open_loop'" in mode.reason
     finally:
@@ -56,7 +64,7 @@ def test_start_up_only_parameters_are_refused_while_running(rclpy_context):
     try:
         (r,) = set_remotely(rclpy_context, '/drill/plant', [Parameter('j1', value=400.0)], node)
         assert not r.successful and 'start-up only' in r.reason
-        assert node.plant.p[0] == 374.0
+        assert node.state.records[DrillstringParams].j1 == 374.0
     finally:
         node.destroy_node()
 
@@ -87,6 +95,6 @@ def test_non_finite_plant_state_stops_with_an_error(rclpy_context):
         Parameter('j1', value=1e-300), Parameter('omega1_0', value=1.0), Parameter('clock_mode', value='lockstep')])
     try:
         with pytest.raises(NodeExit, match='not finite'):
-            node.publish_step(1, [1e308])
+            node.publish_step(1, [(1e308,)])
     finally:
         node.destroy_node()

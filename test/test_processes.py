@@ -151,7 +151,7 @@ def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_doma
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from drill_twin.nodes.base import twin_qos
+    from drill_twin.nodes import qos
     procs = {n: _start([str(BIN / n)]) for n in ('plant', 'top_drive', 'friction_compensator', 'controller')}
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -160,7 +160,7 @@ def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_doma
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         got: list = []
-        node.create_subscription(JointState, '/drill/joint_states', got.append, twin_qos(lockstep=False))
+        node.create_subscription(JointState, '/drill/joint_states', got.append, qos.REALTIME)
         end = time.monotonic() + 60.0
         while (len(got) < 300 or got[-1].velocity[1] <= 0.0) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.1)

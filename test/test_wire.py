@@ -6,11 +6,13 @@ from rclpy.serialization import deserialize_message
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
 
-from drill_twin.nodes.messages import ARMATURE, FRICTION_ESTIMATE, JOINT_STATES, TORQUE_COMMAND
+from drill_twin.core.wiring import TWIN
+from drill_twin.interface.topics import layout
 from drill_twin.wire import JointStateLayout, WireError, decode_joint_state, encode_clock, encode_joint_state
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-LAYOUTS = [JOINT_STATES, FRICTION_ESTIMATE, TORQUE_COMMAND, ARMATURE,
+JOINT_STATES = layout(TWIN.carrier('omega1'))
+LAYOUTS = [*(layout(t) for t in TWIN.topics),
            JointStateLayout(['a', 'bb', 'ccc'], (3, 0, 1), frame_id='base_link')]
 
 

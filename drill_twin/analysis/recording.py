@@ -7,17 +7,12 @@ from pathlib import Path
 import numpy as np
 
 from ..bag.reader import Bag, BagError, open_bag
-from ..nodes.messages import ARMATURE, DRIVE_STATE, FRICTION_ESTIMATE, JOINT_STATES, TORQUE_COMMAND
-from ..wire import JointStateLayout, WireError, decode_joint_state
+from ..core.wiring import Topic
+from ..interface.topics import JOINT_STATE, decode, series as wiring_series
+from ..wire import WireError
 
-# suffix -> (layout, column names after t)
-SERIES: dict[str, tuple[JointStateLayout, tuple[str, ...]]] = {
-    '/joint_states': (JOINT_STATES, ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')),
-    '/friction_estimate': (FRICTION_ESTIMATE, ('t_lob_hat',)),
-    '/torque_command': (TORQUE_COMMAND, ('omega_ref', 't2_command')),
-    '/top_drive/state': (DRIVE_STATE, ('t2_delivered',)),
-    '/top_drive/armature': (ARMATURE, ('current', 'voltage')),
-}
+# topic-name suffix -> the wiring topic (its signals are the series' columns after t)
+SERIES: dict[str, Topic] = wiring_series()
 
 
 @dataclass
@@ -56,39 +51,28 @@ class Recording:
         return np.interp(js.t, t_used, cmd.columns['omega_ref'])
 
 
-def _decode(layout: JointStateLayout, data: bytes, names: tuple[str, ...]) -> tuple:
-    fast = layout.decode(data)
-    if fast is not None:
-        return fast
-    msg = decode_joint_state(data)
-    values = [*msg.position, *msg.velocity, *msg.effort]
-    if len(values) != len(names):
-        raise WireError(f'{len(values)} values where {len(names)} were expected ({", ".join(names)})')
-    return (msg.sec, msg.nanosec, *values)
-
-
 def read_recording(path: str | Path) -> Recording:
     """Read a twin bag; raises BagError (naming the file) when it is not one."""
     bag: Bag = open_bag(path)
-    wanted: dict[str, tuple[JointStateLayout, tuple[str, ...]]] = {}
+    wanted: dict[str, Topic] = {}
     for suffix, spec in SERIES.items():
         topic = bag.find(suffix)
         if topic is not None:
-            if topic.type != 'sensor_msgs/msg/JointState':
-                raise BagError(f'{bag.path}: {topic.name} is {topic.type}, expected sensor_msgs/msg/JointState')
+            if topic.type != JOINT_STATE:
+                raise BagError(f'{bag.path}: {topic.name} is {topic.type}, expected {JOINT_STATE}')
             wanted[topic.name] = spec
     js = bag.find('/joint_states')
     if js is None:
         raise BagError(f"{bag.path}: no twin topics (no */joint_states among {sorted(bag.topics) or 'no topics'})")
     rows: dict[str, list[tuple]] = {name: [] for name in wanted}
     for topic, _log_time, data in bag.raw_messages(set(wanted)):
-        layout, names = wanted[topic]
         try:
-            rows[topic].append(_decode(layout, data, names))
+            rows[topic].append(decode(wanted[topic], data))
         except WireError as exc:
             raise BagError(f'{bag.path}: a message on {topic} does not decode: {exc}') from None
     series = {}
-    for topic, (_, names) in wanted.items():
+    for topic, spec in wanted.items():
+        names = spec.signals
         arr = np.array(rows[topic], dtype=float).reshape(-1, 2 + len(names))
         order = np.argsort(arr[:, 0] * 1e9 + arr[:, 1], kind='stable')
         arr = arr[order]

@@ -19,18 +19,10 @@ from .. import __version__
 from .schema import message_definition
 
 CHUNK_SIZE = 768 * 1024
-INFINITE = {'sec': 9223372036, 'nsec': 854775807}
 
 
 class BagExistsError(FileExistsError):
     """The bag directory exists already and overwriting was not asked for."""
-
-
-def qos_profile(history: str, depth: int, reliability: str, durability: str) -> dict[str, Any]:
-    """One entry of offered_qos_profiles as rosbag2 writes it (string enums, infinite durations)."""
-    return {'history': history, 'depth': int(depth), 'reliability': reliability, 'durability': durability,
-            'deadline': dict(INFINITE), 'lifespan': dict(INFINITE), 'liveliness': 'automatic',
-            'liveliness_lease_duration': dict(INFINITE), 'avoid_ros_namespace_conventions': False}
 
 
 def qos_yaml(profiles: list[dict[str, Any]]) -> str:

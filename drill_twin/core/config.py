@@ -28,13 +28,12 @@ import yaml
 from .params import (ControllerParams, DriveParams, DrillstringParams, FrictionParams, InitialState,
                      ParameterError, SetpointParams, StartGateParams, TimingParams, from_mapping)
 from .twin import TwinConfig
+from .wiring import TWIN
 
+# per node: its parameter records, from the wiring's devices (the clock source also holds the start gate)
 NODE_RECORDS: dict[str, tuple[type, ...]] = {
-    'plant': (DrillstringParams, FrictionParams, InitialState, StartGateParams),
-    'top_drive': (DriveParams,),
-    'friction_compensator': (FrictionParams,),
-    'controller': (ControllerParams, SetpointParams),
-}
+    name: (*device.records, *((StartGateParams,) if name == TWIN.clock_source else ()))
+    for name, device in TWIN.devices.items()}
 NODES = tuple(NODE_RECORDS)
 
 

@@ -1,4 +1,4 @@
-"""DC motor at the rotary table with a current-regulating drive (top drive).
+"""The top_drive device: a DC motor at the rotary table with a current-regulating drive.
 
     L dI/dt + R I + K Omega2 = V_m,   T2 = K I,   K = n K_m
 
@@ -12,8 +12,13 @@ between decisions each case is solved exactly, with Omega2 held at its last samp
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from .jit import kernel
+import numpy as np
+
+from .device import Device, Records, Signal
+from .jit import device_kernel, kernel
+from .spec import ASSUMED, param
 
 
 @kernel
@@ -41,3 +46,66 @@ def drive_advance(current, torque_command, omega2, dt, k_t, r, l, v_max, i_max, 
             i = i_ref + (i - i_ref) * decay_loop
         i = min(i_max, max(-i_max, i))
     return i, v
+
+
+@dataclass(frozen=True)
+class DriveParams:
+    """Separately excited DC motor at the table (K = n K_m) with a current-regulating drive."""
+
+    k_m: float = param(2.5, 'N m/A', 'K_m: motor torque/back-EMF constant (motor side)', ASSUMED,
+                    min=0.0, min_exclusive=True)
+    gear_ratio: float = param(7.2, '-', 'n: gearbox ratio 1:n (table side K = n K_m)',
+                           'Serrarens et al. 1998 via J2 = 930 + 7.2^2 * 23', min=0.0, min_exclusive=True)
+    resistance: float = param(0.05, 'ohm', 'R: armature resistance', ASSUMED, min=0.0, min_exclusive=True)
+    inductance: float = param(0.001, 'H', 'L: armature inductance', ASSUMED, min=0.0, min_exclusive=True)
+    voltage_limit: float = param(600.0, 'V', 'armature voltage limit |V_m| <= V_max', ASSUMED,
+                              min=0.0, min_exclusive=True)
+    current_limit: float = param(800.0, 'A', 'armature current limit |I| <= I_max', ASSUMED,
+                              min=0.0, min_exclusive=True)
+    current_loop_time_constant: float = param(0.005, 's', 'closed-loop time constant of the current regulator',
+                                           ASSUMED, min=1e-5, max=1.0)
+    current_loop_rate_hz: float = param(2000.0, 'Hz', 'rate at which the current regulator updates the voltage',
+                                     ASSUMED, min=1.0, max=1e6)
+
+    @property
+    def torque_constant(self) -> float:
+        """K = n K_m [N m/A] seen at the table."""
+        return self.gear_ratio * self.k_m
+
+
+# --- the device: x = (I, V_m), u = (T2 command, Omega2), p = (dt, K, R, L, V_max, I_max, tau_i, f_loop)
+
+
+def pack(records: Records, dt: float) -> np.ndarray:
+    d = records[DriveParams]
+    return np.array((dt, d.torque_constant, d.resistance, d.inductance, d.voltage_limit, d.current_limit,
+                     d.current_loop_time_constant, d.current_loop_rate_hz))
+
+
+def initial(records: Records, dt: float) -> np.ndarray:
+    return np.zeros(2)
+
+
+@device_kernel
+def update(t, x, u, p):
+    """Follow the torque command u[0] for one period, Omega2 = u[1] held."""
+    current, voltage = drive_advance(x[0], u[0], u[1], p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7])
+    x[0] = current
+    x[1] = voltage
+
+
+@device_kernel
+def output(x, p, y):
+    y[0] = p[1] * x[0]
+    y[1] = x[0]
+    y[2] = x[1]
+
+
+TOP_DRIVE = Device(
+    name='top_drive', description='DC motor + current regulator: torque command -> delivered table torque',
+    records=(DriveParams,),
+    inputs=('t2_command', 'omega2'),
+    outputs=(Signal('t2_delivered', 'N m', 'table torque T2 delivered = K I'),
+             Signal('current', 'A', 'armature current I'), Signal('voltage', 'V', 'armature voltage V_m')),
+    state=('current', 'voltage'),
+    pack=pack, initial=initial, update=update, output=output)

@@ -24,3 +24,11 @@ def kernel(fn: Callable[..., Any]) -> Callable[..., Any]:
     if _njit is None:
         return fn
     return _njit(cache=True, nogil=True)(fn)
+
+
+def device_kernel(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """A device's update or output function: a kernel that numba also inlines into the compiled
+    monolithic loop, where the loop's small arrays then live in registers."""
+    if _njit is None:
+        return fn
+    return _njit(cache=True, nogil=True, inline='always')(fn)

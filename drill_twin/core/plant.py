@@ -1,4 +1,4 @@
-"""Two-inertia drillstring plant, Eqs. (1)-(2), and its integrator.
+"""The plant device: two-inertia drillstring, Eqs. (1)-(2), its parameters and its integrator.
 
 State (all SI): phi1 bit angle [rad], omega1 bit speed [rad/s], phi twist phi2 - phi1 [rad],
 omega2 table speed [rad/s]. Input: table torque T2 [N m], held constant over one exchange step.
@@ -10,9 +10,14 @@ the step size shrinks there so that accuracy, not only stability, is kept throug
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from .friction import t_lob
-from .jit import kernel
+import numpy as np
+
+from .device import Device, Records, Signal
+from .friction import FrictionParams, friction_vector, t_lob
+from .jit import device_kernel, kernel
+from .spec import PAPER, param
 
 RTOL = 1e-10
 ATOL = 1e-10
@@ -101,3 +106,73 @@ def plant_advance(phi1, omega1, phi, omega2, h, t2, dt, j1, j2, c1, c2, k, t_d, 
         else:
             h = h * factor
     return x0, x1, x2, x3, min(h, dt)
+
+
+@dataclass(frozen=True)
+class DrillstringParams:
+    """Two-inertia torsional drillstring, Eqs. (1)-(2)."""
+
+    j1: float = param(374.0, 'kg m^2', 'J1: BHA + 1/3 drillstring inertia', PAPER, min=0.0, min_exclusive=True)
+    j2: float = param(2122.0, 'kg m^2', 'J2: rotary table + drive inertia (J_rot + n^2 J_m)', PAPER,
+                   min=0.0, min_exclusive=True)
+    c1: float = param(0.5, 'N m s/rad', 'C1: BHA viscous damping', PAPER, min=0.0)
+    c2: float = param(425.0, 'N m s/rad', 'C2: rotary table viscous damping', PAPER, min=0.0)
+    k: float = param(473.0, 'N m/rad', 'k: drillstring torsional stiffness', PAPER, min=0.0, min_exclusive=True)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Plant state at t = 0."""
+
+    omega1_0: float = param(0.0, 'rad/s', 'initial bit speed Omega1', 'seed: rig at rest')
+    phi_0: float = param(0.0, 'rad', 'initial twist phi = phi2 - phi1', 'seed: rig at rest')
+    omega2_0: float = param(0.0, 'rad/s', 'initial table speed Omega2', 'seed: rig at rest')
+
+
+# --- the device: x = (phi1, omega1, phi, omega2, h, t2_applied), u = (T2 delivered,)
+#     p = (dt, J1, J2, C1, C2, k, T_d, alpha1, alpha2, alpha3)
+
+
+def pack(records: Records, dt: float) -> np.ndarray:
+    d, f = records[DrillstringParams], records[FrictionParams]
+    return np.array((dt, d.j1, d.j2, d.c1, d.c2, d.k, *friction_vector(f)))
+
+
+def initial(records: Records, dt: float) -> np.ndarray:
+    s = records[InitialState]
+    return np.array((0.0, s.omega1_0, s.phi_0, s.omega2_0, dt, 0.0))
+
+
+@device_kernel
+def update(t, x, u, p):
+    """Integrate over one period with T2 = u[0] held (NaN state if the integrator fails)."""
+    phi1, omega1, phi, omega2, h = plant_advance(x[0], x[1], x[2], x[3], x[4], u[0], p[0], p[1], p[2], p[3],
+                                                 p[4], p[5], p[6], p[7], p[8], p[9])
+    x[0] = phi1
+    x[1] = omega1
+    x[2] = phi
+    x[3] = omega2
+    x[4] = h
+    x[5] = u[0]
+
+
+@device_kernel
+def output(x, p, y):
+    y[0] = x[0]
+    y[1] = x[0] + x[2]
+    y[2] = x[1]
+    y[3] = x[3]
+    y[4] = x[5]
+    y[5] = t_lob(x[1], p[6], p[7], p[8], p[9])
+
+
+PLANT = Device(
+    name='plant', description='the drillstring, Eqs. (1)-(2), integrated with DP5(4) inside each step',
+    records=(DrillstringParams, FrictionParams, InitialState),
+    inputs=('t2_delivered',),
+    outputs=(Signal('phi1', 'rad', 'bit angle'), Signal('phi2', 'rad', 'rotary table angle'),
+             Signal('omega1', 'rad/s', 'bit speed'), Signal('omega2', 'rad/s', 'rotary table speed'),
+             Signal('t2_applied', 'N m', 'table torque T2 applied over the step that ended here'),
+             Signal('t_lob', 'N m', 'torque on bit T_lob(Omega1) of the rock at this sample')),
+    state=('phi1', 'omega1', 'phi', 'omega2', 'h', 't2_applied'),
+    pack=pack, initial=initial, update=update, output=output)

@@ -1,10 +1,14 @@
 """Evaluation of the piecewise speed setpoint profile Omega_ref(t)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .jit import kernel
-from .params import SetpointParams
+from .spec import ParameterError, param
+
+INTERPOLATIONS = ('step', 'linear')
 
 
 @kernel
@@ -22,6 +26,30 @@ def setpoint_at(t, times, values, linear):
     if t1 <= t0:
         return values[i + 1]
     return values[i] + (values[i + 1] - values[i]) * (t - t0) / (t1 - t0)
+
+
+@dataclass(frozen=True)
+class SetpointParams:
+    """Speed setpoint Omega_ref(t): a piecewise profile (step, ramps, sequences).
+
+    Before ``setpoint_times[0]`` Omega_ref is 0 (rig at rest); between breakpoints it holds
+    (``step``) or interpolates (``linear``); after the last it holds the last value.
+    """
+
+    setpoint_times: tuple = param((0.0,), 's', 'breakpoint times of Omega_ref, non-decreasing',
+                               'seed, Section 5: step at t = 0', min=0.0, runtime=True)
+    setpoint_values: tuple = param((10.0,), 'rad/s', 'Omega_ref at each breakpoint',
+                                'seed, Section 5: 10 rad/s', min=-100.0, max=100.0, runtime=True)
+    setpoint_interpolation: str = param('step', '-', "'step': hold between breakpoints; 'linear': ramp",
+                                     'chosen', choices=INTERPOLATIONS, runtime=True)
+
+    def check(self) -> None:
+        t, v = self.setpoint_times, self.setpoint_values
+        if len(t) == 0 or len(t) != len(v):
+            raise ParameterError(f'setpoint_times ({len(t)} values) and setpoint_values ({len(v)} values) '
+                                 'must be non-empty and of equal length')
+        if any(b < a for a, b in zip(t, t[1:])):
+            raise ParameterError(f'setpoint_times={list(t)!r} must be non-decreasing')
 
 
 class SetpointProfile:

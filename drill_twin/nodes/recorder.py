@@ -9,41 +9,27 @@ when a lockstep run of ``duration_s`` has delivered its last step on every stepp
 """
 from __future__ import annotations
 
-import signal
-import sys
+import importlib
 import time
 from dataclasses import dataclass
 from typing import Any
 
-import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, UInt64
 
-from .. import dds
-from ..bag.writer import BagExistsError, BagWriter, qos_profile
+from ..bag.writer import BagExistsError, BagWriter
 from ..core.config import NODES
 from ..core.params import ParameterError, TimingParams, param
+from ..interface.topics import CLOCK_TYPE, recorded_topics
 from ..wire import JointStateLayout
-from .base import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, OBSERVER_QOS, make_executor, step_of
+from . import qos
 from .params import ParameterBinding
+from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run
+from .stepping import step_of
 
-# topic (relative to the namespace) -> (message class, type name, carries a step stamp)
-TOPICS: dict[str, tuple[type, str, bool]] = {
-    'joint_states': (JointState, 'sensor_msgs/msg/JointState', True),
-    'friction_estimate': (JointState, 'sensor_msgs/msg/JointState', True),
-    'torque_command': (JointState, 'sensor_msgs/msg/JointState', True),
-    'top_drive/state': (JointState, 'sensor_msgs/msg/JointState', True),
-    'top_drive/armature': (JointState, 'sensor_msgs/msg/JointState', True),
-    '/clock': (Clock, 'rosgraph_msgs/msg/Clock', True),
-    'speed_setpoint': (Float64, 'std_msgs/msg/Float64', False),
-    **{f'{n}/input_misses': (UInt64, 'std_msgs/msg/UInt64', False) for n in NODES},
-}
+# topic (relative to the namespace) -> (type name, carries a step stamp): from the wiring
+TOPICS: dict[str, tuple[str, bool]] = recorded_topics()
 GATE_TOPIC = 'joint_states'   # subscribed last: the plant starts once it has this subscriber
 
 
@@ -53,7 +39,7 @@ class RecorderParams:
     overwrite: bool = param(False, '-', 'replace an existing bag in bag_dir', 'chosen')
     parameter_nodes: str = param(','.join(NODES), '-', 'comma-separated twin nodes whose parameters go into the '
                                  'bag (lockstep: fetched before joint_states is subscribed)', 'chosen')
-    complete_topics: str = param(','.join(t for t, (_, _, s) in TOPICS.items() if s), '-',
+    complete_topics: str = param(','.join(t for t, (_, s) in TOPICS.items() if s), '-',
                                  'comma-separated stepped topics whose last step (lockstep, duration_s > 0) '
                                  'ends the recording; their publishers are awaited before joint_states', 'chosen')
 
@@ -62,15 +48,6 @@ def _stamp_ns(data: bytes) -> int:
     """Header stamp (JointState) or clock (Clock) in ns: both start with int32 sec, uint32 nanosec."""
     sec, nanosec = JointStateLayout.stamp(data)
     return sec * 1_000_000_000 + nanosec
-
-
-def qos_of(profile: Any) -> dict[str, Any]:
-    history = {HistoryPolicy.KEEP_LAST: 'keep_last', HistoryPolicy.KEEP_ALL: 'keep_all'}.get(profile.history, 'unknown')
-    reliability = {ReliabilityPolicy.RELIABLE: 'reliable', ReliabilityPolicy.BEST_EFFORT: 'best_effort'}.get(
-        profile.reliability, 'reliable')
-    durability = {DurabilityPolicy.TRANSIENT_LOCAL: 'transient_local', DurabilityPolicy.VOLATILE: 'volatile'}.get(
-        profile.durability, 'volatile')
-    return qos_profile(history, profile.depth, reliability, durability)
 
 
 class RecorderNode(Node):
@@ -91,10 +68,10 @@ class RecorderNode(Node):
         self._param_requests: dict[str, Any] = {}
         self.ns = self.get_namespace().rstrip('/')
         self._complete_on = [t.strip() for t in self.params.complete_topics.split(',') if t.strip()]
-        unknown = [t for t in self._complete_on if t not in TOPICS or not TOPICS[t][2]]
+        unknown = [t for t in self._complete_on if t not in TOPICS or not TOPICS[t][1]]
         if unknown:
             raise ParameterError(f"complete_topics: {', '.join(unknown)} (expected stepped topics among "
-                                 f"{', '.join(t for t, (_, _, s) in TOPICS.items() if s)})")
+                                 f"{', '.join(t for t, (_, s) in TOPICS.items() if s)})")
         self._stepped = [self.resolve_topic_name(rel) for rel in self._complete_on]
         self._parameter_nodes = [n.strip() for n in self.params.parameter_nodes.split(',') if n.strip()]
         for rel in TOPICS:
@@ -105,14 +82,16 @@ class RecorderNode(Node):
     # --- subscriptions
 
     def _subscribe(self, rel: str) -> None:
-        msg_type, type_name, stepped = TOPICS[rel]
+        type_name, stepped = TOPICS[rel]
+        pkg, kind, cls = type_name.split('/')
+        msg_type = getattr(importlib.import_module(f'{pkg}.{kind}'), cls)
         topic = self.resolve_topic_name(rel)
 
         def on_message(data: bytes) -> None:
             # the EventsExecutor cannot pass message info (source timestamps): the receive time is read here
             self.record(topic, type_name, stepped, data, time.time_ns())
 
-        self.create_subscription(msg_type, rel, on_message, OBSERVER_QOS, raw=True)
+        self.create_subscription(msg_type, rel, on_message, qos.OBSERVER, raw=True)
         self.subscribed.add(rel)
 
     def maybe_open_gate(self) -> None:
@@ -132,12 +111,12 @@ class RecorderNode(Node):
     def record(self, topic: str, type_name: str, stepped: bool, data: bytes, received: int) -> None:
         channel = self.channels.get(topic)
         if channel is None:
-            profiles = [qos_of(i.qos_profile) for i in self.get_publishers_info_by_topic(topic)] or \
-                [qos_of(OBSERVER_QOS)]
+            profiles = [qos.of(i.qos_profile).rosbag2() for i in self.get_publishers_info_by_topic(topic)] or \
+                [qos.of(qos.OBSERVER).rosbag2()]
             channel = self.channels[topic] = self.writer.add_topic(topic, type_name, profiles)
         if stepped:
             stamp = _stamp_ns(data)
-            if type_name == 'rosgraph_msgs/msg/Clock':
+            if type_name == CLOCK_TYPE:
                 self.clock_ns = max(self.clock_ns, stamp)
             self.steps_seen.setdefault(topic, set()).add(step_of(0, stamp, self.timing.period_ns))
             log_time = stamp if self.lockstep else received
@@ -189,25 +168,15 @@ def _value(v: Any) -> Any:
     return list(value) if isinstance(value, (tuple, list)) or hasattr(value, 'tolist') else value
 
 
-def main(args: list[str] | None = None) -> int:
-    dds.configure()
-    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = {'signal': None}
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda signum, _f: stop.__setitem__('signal', signum))
-    node = None
+def _record(rt: Runtime) -> int:
     try:
-        try:
-            node = RecorderNode()
-        except (ParameterError, BagExistsError, rclpy.exceptions.InvalidParameterValueException,
-                rclpy.exceptions.InvalidParameterTypeException) as exc:
-            print(f'error: {exc}', file=sys.stderr)
-            return EXIT_BAD_PARAMETER
-        executor = make_executor()
-        executor.add_node(node)
+        node = rt.adopt(RecorderNode())
+    except BagExistsError as exc:
+        raise NodeExit(EXIT_BAD_PARAMETER, str(exc)) from None
+    try:
         last_poll = 0.0
-        while stop['signal'] is None and not node.complete():
-            executor.spin_once(timeout_sec=0.05)
+        while not rt.stopped() and not node.complete():
+            rt.spin(0.05)
             now = time.monotonic()
             if now - last_poll > 0.05:
                 last_poll = now
@@ -215,24 +184,16 @@ def main(args: list[str] | None = None) -> int:
                 node.collect_parameters()
                 node.maybe_open_gate()
         end = time.monotonic() + 1.0   # parameters still on their way
-        while node._param_requests and time.monotonic() < end and stop['signal'] is None:
-            executor.spin_once(timeout_sec=0.05)
+        while node._param_requests and time.monotonic() < end and not rt.stopped():
+            rt.spin(0.05)
             node.collect_parameters()
+    finally:   # the bag is finished whatever went wrong
         node.close()
-        return EXIT_OK
-    except (KeyboardInterrupt, ExternalShutdownException):
-        if node is not None:
-            node.close()
-        return EXIT_OK
-    except Exception as exc:  # the bag is finished whatever went wrong
-        if node is not None:
-            node.close()
-        print(f'error: recorder failed: {exc}', file=sys.stderr)
-        return EXIT_ERROR
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return EXIT_OK
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(_record, args)
 
 
 if __name__ == '__main__':

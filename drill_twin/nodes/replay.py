@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import signal
 import sys
 import time
 from typing import Any, Sequence
@@ -24,21 +23,19 @@ from typing import Any, Sequence
 import rclpy
 import yaml
 from rclpy.duration import Duration
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
-from .. import dds
 from ..bag.reader import Bag, BagError, open_bag
+from ..interface.qos import Qos
 from ..wire import JointStateLayout, encode_clock
-from .base import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, EXIT_TIMEOUT, LOCKSTEP_QOS, make_executor, step_of
+from . import qos
+from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, EXIT_TIMEOUT, NodeExit, Runtime, run as run_runtime
+from .stepping import step_of
 
 REDRIVE_LEAD = 50         # --redrive: steps joint_states may run ahead of the controller's commands
 
 
-class ReplayError(Exception):
-    def __init__(self, code: int, message: str) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 def message_class(type_name: str) -> type:
@@ -46,25 +43,19 @@ def message_class(type_name: str) -> type:
     try:
         return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
     except (ImportError, AttributeError):
-        raise ReplayError(EXIT_BAD_PARAMETER, f'topic type {type_name} is not installed here') from None
+        raise NodeExit(EXIT_BAD_PARAMETER, f'topic type {type_name} is not installed here') from None
 
 
 def recorded_qos(qos_yaml: str, count: int) -> QoSProfile:
     """The recorded profile, with a history that holds all ``count`` messages of the topic: reliable
     delivery then paces --fast replays, with no acknowledgement round trips."""
     try:
-        p = (yaml.safe_load(qos_yaml) or [{}])[0]
-    except yaml.YAMLError:
-        p = {}
-    if not p:
-        p = {'reliability': 'reliable', 'durability': 'transient_local'}
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_ALL if p.get('history') == 'keep_all' else HistoryPolicy.KEEP_LAST,
-        depth=max(int(p.get('depth') or 1), count, 1),
-        reliability=ReliabilityPolicy.BEST_EFFORT if p.get('reliability') == 'best_effort'
-        else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if p.get('durability') == 'transient_local'
-        else DurabilityPolicy.VOLATILE)
+        entry = (yaml.safe_load(qos_yaml) or [None])[0]
+    except (yaml.YAMLError, TypeError, KeyError, IndexError):
+        entry = None
+    recorded = Qos.from_rosbag2(entry)
+    return qos.profile(Qos('keep_last', 0, recorded.reliability, recorded.durability),
+                       depth=max(recorded.depth, count, 1))
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
@@ -105,14 +96,14 @@ class Replayer:
         if args.redrive:
             js = bag.find('/joint_states')
             if js is None:
-                raise ReplayError(EXIT_BAD_PARAMETER, f'{bag.path}: no */joint_states to re-drive with')
+                raise NodeExit(EXIT_BAD_PARAMETER, f'{bag.path}: no */joint_states to re-drive with')
             topics = {js.name} | ({'/clock'} & set(bag.topics))
             self.command_topic = js.name.rsplit('/', 1)[0] + '/torque_command'
         if args.no_clock:
             topics.discard('/clock')
         unknown = sorted(topics - set(bag.topics))
         if unknown:
-            raise ReplayError(EXIT_BAD_PARAMETER, f"{bag.path}: has no topic(s) {', '.join(unknown)} "
+            raise NodeExit(EXIT_BAD_PARAMETER, f"{bag.path}: has no topic(s) {', '.join(unknown)} "
                                                   f"(it has {', '.join(sorted(bag.topics))})")
         self.topics = topics
         self.publishers = {}
@@ -123,7 +114,7 @@ class Replayer:
         self.synth_clock = None
         if not args.no_clock and '/clock' not in bag.topics:
             from rosgraph_msgs.msg import Clock
-            self.synth_clock = node.create_publisher(Clock, '/clock', LOCKSTEP_QOS)
+            self.synth_clock = node.create_publisher(Clock, '/clock', qos.LOCKSTEP)
         self.commands_seen = -1
         self.period_ns = 0
         if args.redrive:
@@ -134,7 +125,7 @@ class Replayer:
                 sec, nanosec = JointStateLayout.stamp(data)
                 self.commands_seen = max(self.commands_seen, step_of(sec, nanosec, self.period_ns))
 
-            node.create_subscription(JointState, self.command_topic, on_command, LOCKSTEP_QOS, raw=True)
+            node.create_subscription(JointState, self.command_topic, on_command, qos.LOCKSTEP, raw=True)
         self.published = 0
 
     def all_publishers(self) -> list:
@@ -145,7 +136,7 @@ class Replayer:
         by_name = {p.topic_name: p for p in self.all_publishers()}
         missing = [t for t in waits if t not in by_name]
         if missing:
-            raise ReplayError(EXIT_BAD_PARAMETER, f"--wait-for {', '.join(missing)}: not replayed "
+            raise NodeExit(EXIT_BAD_PARAMETER, f"--wait-for {', '.join(missing)}: not replayed "
                                                   f"(replayed: {', '.join(sorted(by_name))})")
         return [f'{t} ({by_name[t].get_subscription_count()} of {n})' for t, n in waits.items()
                 if by_name[t].get_subscription_count() < n]
@@ -153,7 +144,7 @@ class Replayer:
     def wait_for_acks(self, timeout_s: float = 10.0) -> None:
         for p in self.all_publishers():
             if not p.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9))):
-                raise ReplayError(EXIT_TIMEOUT, f'a subscriber of {p.topic_name} did not acknowledge within '
+                raise NodeExit(EXIT_TIMEOUT, f'a subscriber of {p.topic_name} did not acknowledge within '
                                                 f'{timeout_s:g} s')
 
 
@@ -162,45 +153,26 @@ def run(argv: Sequence[str] | None = None) -> int:
     # ours: everything before --ros-args (FROM:=TO would otherwise be taken as an old-style rcl remap)
     cut = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     args = parse_args(argv[1:cut])
-    dds.configure()
-    rclpy.init(args=argv[:1] + argv[cut:], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = {'signal': None}
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda signum, _f: stop.__setitem__('signal', signum))
-    node = None
+    return run_runtime(lambda rt: _run(rt, args), argv[:1] + argv[cut:])
+
+
+def _run(rt: Runtime, args: argparse.Namespace) -> int:
     try:
         bag = open_bag(args.bag, known_types=None)
-        node = rclpy.create_node('replay', namespace='drill')
-        replayer = Replayer(node, bag, args)
-        executor = make_executor()
-        executor.add_node(node)
-        spin = lambda t: executor.spin_once(timeout_sec=t)  # noqa: E731
-        stopped = lambda: stop['signal'] is not None  # noqa: E731
-        end = time.monotonic() + 30.0
-        while (waiting := replayer.waiting_for(args.wait_for)) and not stopped():
-            if time.monotonic() > end:
-                raise ReplayError(EXIT_TIMEOUT, f"too few subscribers after 30 s: {', '.join(waiting)}")
-            spin(0.05)
-        _replay(replayer, bag, args, spin, stopped)
-        if not stopped():
-            replayer.wait_for_acks(timeout_s=60.0)
-        node.get_logger().info(f'replayed {replayer.published} messages from {bag.path}')
-        return EXIT_OK
     except BagError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return EXIT_BAD_PARAMETER
-    except ReplayError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return exc.code
-    except KeyboardInterrupt:
-        return EXIT_OK
-    except Exception as exc:  # pragma: no cover - reported, not raised
-        print(f'error: replay failed: {exc}', file=sys.stderr)
-        return EXIT_ERROR
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        raise NodeExit(EXIT_BAD_PARAMETER, str(exc)) from None
+    node = rt.adopt(rclpy.create_node('replay', namespace='drill'))
+    replayer = Replayer(node, bag, args)
+    end = time.monotonic() + 30.0
+    while (waiting := replayer.waiting_for(args.wait_for)) and not rt.stopped():
+        if time.monotonic() > end:
+            raise NodeExit(EXIT_TIMEOUT, f"too few subscribers after 30 s: {', '.join(waiting)}")
+        rt.spin(0.05)
+    _replay(replayer, bag, args, rt.spin, rt.stopped)
+    if not rt.stopped():
+        replayer.wait_for_acks(timeout_s=60.0)
+    node.get_logger().info(f'replayed {replayer.published} messages from {bag.path}')
+    return EXIT_OK
 
 
 def _replay(replayer: Replayer, bag: Bag, args: argparse.Namespace, spin, stopped) -> None:
@@ -219,7 +191,7 @@ def _replay(replayer: Replayer, bag: Bag, args: argparse.Namespace, spin, stoppe
             end = time.monotonic() + 30.0
             while replayer.commands_seen < k - REDRIVE_LEAD and not stopped():
                 if time.monotonic() > end:
-                    raise ReplayError(EXIT_TIMEOUT, f'no {replayer.command_topic} for step {k - REDRIVE_LEAD} '
+                    raise NodeExit(EXIT_TIMEOUT, f'no {replayer.command_topic} for step {k - REDRIVE_LEAD} '
                                                     'within 30 s (is the controller running in lockstep?)')
                 spin(0.05)
         elif not args.fast and not args.redrive:

@@ -1,8 +1,8 @@
-"""What the four twin nodes share: timing, inputs per step, the lockstep and realtime loops.
+"""What every twin node shares: inputs per step, the start gate, the lockstep and realtime loops.
 
-A node is a thin shell: it turns messages into numbers, calls its core device once per step
-and turns the result back into messages. The stepping rule is the core's schedule
-(:mod:`drill_twin.core.twin`): the output of step k is computed from the inputs stamped k-1.
+A node is a thin shell: it turns messages into numbers, calls its core device once per step and
+turns the result back into messages. The stepping rule is the core's schedule
+(:mod:`drill_twin.core.schedule`): the output of step k is computed from the inputs stamped k-1.
 
 - lockstep: a step runs as soon as every input of step k-1 has arrived; no timer, no sleep.
   A step that waits longer than ``step_timeout_s`` (``startup_timeout_s`` for the first) ends
@@ -13,61 +13,26 @@ and turns the result back into messages. The stepping rule is the core's schedul
 """
 from __future__ import annotations
 
-import gc
-import signal
-from collections import deque
-import sys
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt64
 
-from .. import dds
-from ..core.params import ParameterError, TimingParams
+from ..core.params import TimingParams
 from ..core.twin import warm_up
-from ..wire import JointStateLayout, WireError
+from ..core.wiring import Topic
+from ..interface.topics import INPUT_MISSES, decode, layout
+from ..wire import WireError
+from . import qos
+from .bus import IntraProcessBus, OutsideListeners
 from .params import ParameterBinding
+from .runtime import EXIT_ERROR, EXIT_TIMEOUT, NodeExit
 
 NAMESPACE = 'drill'
-
-# Twin topics are reliable and volatile: a late subscriber (``ros2 topic echo``) sees the present, not
-# a replayed history. Lockstep keeps every sample until each subscriber has it (keep-all; with
-# drill_twin's Fast DDS profile the history has no size limit), so a slow or stalled observer delays
-# nothing and loses nothing; the start gate holds step 0 until every subscriber has matched. Realtime
-# keeps the newest REALTIME_DEPTH samples (1 s at 100 Hz) for a subscriber that lags.
-REALTIME_DEPTH = 100
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-REALTIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REALTIME_DEPTH,
-                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-# Observers (monitor, recorder) that must not lose a sample while they lag behind the twin.
-OBSERVER_QOS = LOCKSTEP_QOS
-# Operator input (``ros2 topic pub`` defaults): reliable, volatile.
-COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-
-
-def twin_qos(lockstep: bool) -> QoSProfile:
-    """QoS of the twin's stepped topics (publishers and subscribers alike)."""
-    return LOCKSTEP_QOS if lockstep else REALTIME_QOS
-
-
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
-EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
-
-
-class NodeExit(Exception):
-    """Ends a node's loop with an exit code and a message."""
-
-    def __init__(self, code: int, message: str) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 def step_of(sec: int, nanosec: int, period_ns: int) -> int:
@@ -77,78 +42,15 @@ def step_of(sec: int, nanosec: int, period_ns: int) -> int:
 
 @dataclass
 class Input:
-    """One subscribed topic: the samples by step (lockstep) and the newest one (realtime)."""
+    """One subscribed topic: its values (of ``signals``) by step (lockstep) and the newest (realtime)."""
 
     topic: str
+    signals: tuple[str, ...]
     by_step: dict[int, Any]
     newest: Any = None
     newest_step: int = -1
     used_step: int = -1
     misses: int = 0
-
-
-class IntraProcessBus:
-    """Delivery between nodes composed in one process (rclpy has no intra-process transport).
-
-    A composed node's publisher still publishes on DDS for everyone outside, and also posts the
-    same bytes here; composed subscribers take them from here instead of from DDS. Posting only
-    queues: the container drains the queue between executor spins, so no callback runs inside
-    another.
-    """
-
-    def __init__(self) -> None:
-        self.subscribers: dict[str, list[Callable[[tuple], None]]] = {}
-        self.queue: deque[tuple[str, tuple]] = deque()
-
-    def subscribe(self, topic: str, callback: Callable[[tuple], None]) -> None:
-        """``callback`` gets the message's (sec, nanosec, *values) as its publisher encoded them."""
-        self.subscribers.setdefault(topic, []).append(callback)
-
-    def count(self, topic: str) -> int:
-        return len(self.subscribers.get(topic, ()))
-
-    def post(self, topic: str, fields: tuple) -> None:
-        if topic in self.subscribers:
-            self.queue.append((topic, fields))
-
-    def drain(self, limit: int) -> int:
-        """Deliver up to ``limit`` queued messages; returns how many."""
-        n = 0
-        queue, subscribers = self.queue, self.subscribers
-        while queue and n < limit:
-            topic, fields = queue.popleft()
-            for callback in subscribers[topic]:
-                callback(fields)
-            n += 1
-        return n
-
-
-class OutsideListeners:
-    """Composed nodes publish on DDS only while someone outside the process listens (as rclcpp's
-    intra-process comms do). The subscriber count is asked again every ``EVERY`` messages and at
-    step 0, after the start gate, when a run's observers have matched."""
-
-    EVERY = 64
-    FIRST = 64   # the first messages always go to DDS: transient-local history then covers an observer
-                 # that matches a moment after step 0
-
-    def __init__(self, pub: Any) -> None:
-        self.pub = pub
-        self.n = 0
-        self.sent = 0
-        self.count = pub.get_subscription_count()
-
-    def refresh(self) -> None:
-        self.n, self.count = 0, self.pub.get_subscription_count()
-
-    def __call__(self) -> bool:
-        self.n += 1
-        if self.n >= self.EVERY:
-            self.refresh()
-        if self.sent < self.FIRST:
-            self.sent += 1
-            return True
-        return self.count > 0
 
 
 class TwinNode(Node):
@@ -168,7 +70,7 @@ class TwinNode(Node):
         self.binding.on_change = self.on_parameters_changed
         self.period_ns = self.timing.period_ns
         self.lockstep = self.timing.clock_mode == 'lockstep'
-        self.qos = twin_qos(self.lockstep)
+        self.qos = qos.twin(self.lockstep)
         self.last_step = self.timing.steps if self.timing.duration_s > 0 else None
         self.inputs: list[Input] = []
         self.clock_input: Input | None = None   # realtime: whose sample time output stamps follow
@@ -183,43 +85,44 @@ class TwinNode(Node):
 
     # --- set-up helpers for subclasses
 
-    def add_input(self, topic: str, reading: Any) -> Input:
-        """Subscribe (raw bytes) to ``topic`` and keep the number ``reading`` takes from it."""
-        port = Input(topic=self.resolve_topic_name(topic), by_step={})
+    def add_input(self, topic: Topic, signals: tuple[str, ...]) -> Input:
+        """Subscribe (raw bytes) to ``topic`` and keep the values of ``signals`` it carries."""
+        port = Input(topic=self.resolve_topic_name(topic.name), signals=signals, by_step={})
         period = self.period_ns
-        index = reading.index
+        index = [2 + topic.signals.index(s) for s in signals]
 
-        def on_sample(sec: int, nanosec: int, value: float) -> None:
+        def on_sample(sec: int, nanosec: int, values: tuple) -> None:
             k = step_of(sec, nanosec, period)
-            port.newest = value
+            port.newest = values
             if k > port.newest_step:
                 port.newest_step = k
             if self.lockstep:
-                port.by_step[k] = value
+                port.by_step[k] = values
                 self._advance_lockstep()
 
         def on_message(data: bytes) -> None:
             try:
-                sec, nanosec, value = reading.read(data)
+                fields = decode(topic, data, signals)
             except WireError as exc:
                 self.get_logger().warning(f'{port.topic}: message ignored: {exc}', throttle_duration_sec=5.0)
                 return
-            on_sample(sec, nanosec, value)
+            on_sample(fields[0], fields[1], fields[2:])
 
         def on_local(fields: tuple) -> None:   # composed: the publisher's own numbers, no decoding
-            on_sample(fields[0], fields[1], fields[index])
+            on_sample(fields[0], fields[1], tuple(fields[i] for i in index))
 
         if self.bus is not None:
             self.bus.subscribe(port.topic, on_local)
         else:
-            self.create_subscription(JointState, topic, on_message, self.qos, raw=True)
+            self.create_subscription(JointState, topic.name, on_message, self.qos, raw=True)
         self.inputs.append(port)
         return port
 
-    def add_output(self, topic: str, layout: JointStateLayout, peers: int) -> Callable[[int, Sequence[float]], None]:
-        """A publisher of ``layout`` messages that ``peers`` twin nodes subscribe to; returns
-        publish(step, values)."""
-        pub = self.create_publisher(JointState, topic, self.qos)
+    def add_output(self, topic: Topic, peers: int) -> Callable[[int, Sequence[float]], None]:
+        """A publisher of ``topic`` that ``peers`` twin nodes subscribe to; returns
+        publish(step, values in topic.signals order)."""
+        pub = self.create_publisher(JointState, topic.name, self.qos)
+        encoding = layout(topic)
         self.publishers_.append(pub)
         self.gated.append((pub, peers))
         period = self.period_ns
@@ -228,7 +131,7 @@ class TwinNode(Node):
         if bus is None:
             def publish(step: int, values: Sequence[float]) -> None:
                 sec, nanosec = divmod(step * period, 1_000_000_000)
-                pub.publish(layout.encode(sec, nanosec, values))
+                pub.publish(encoding.encode(sec, nanosec, values))
             return publish
 
         outside = self.outside_listeners(pub)
@@ -237,7 +140,7 @@ class TwinNode(Node):
             sec, nanosec = divmod(step * period, 1_000_000_000)
             bus.post(name, (sec, nanosec, *values))
             if outside():
-                pub.publish(layout.encode(sec, nanosec, values))
+                pub.publish(encoding.encode(sec, nanosec, values))
 
         return publish_composed
 
@@ -253,7 +156,8 @@ class TwinNode(Node):
     # --- what subclasses provide
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
-        """Publish the output of ``step``; ``inputs`` holds one value per input (None at step 0)."""
+        """Publish the output of ``step``; ``inputs`` holds one tuple of values per input topic
+        (None at step 0)."""
         raise NotImplementedError
 
     def on_parameters_changed(self, records: dict[type, Any]) -> None:
@@ -285,7 +189,7 @@ class TwinNode(Node):
         self.last_progress = time.monotonic()
         if not self.lockstep:
             self._publish_initial()
-            self._misses_pub = self.create_publisher(UInt64, '~/input_misses', self.qos)
+            self._misses_pub = self.create_publisher(UInt64, f'~/{INPUT_MISSES}', self.qos)
             self.create_timer(1.0, self._report_misses)
             self.overruns = 0
             self.restart_clock()
@@ -428,114 +332,3 @@ class TwinNode(Node):
             if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 late.append(pub.topic_name)
         return late
-
-
-def make_executor(context: Any = None) -> Any:
-    """EventsExecutor (about 15 us a callback here, against 200 us), driven with spin_once."""
-    try:
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    except ImportError:  # pragma: no cover
-        return rclpy.executors.SingleThreadedExecutor(context=context)
-
-
-def run_node(factory: Callable[..., TwinNode], args: list[str] | None = None) -> int:
-    """Create, start and spin one twin node until it finishes, fails or is stopped; returns an exit code."""
-    return run_nodes([factory], args)
-
-
-def run_nodes(factories: Sequence[Callable[..., TwinNode]], args: list[str] | None = None,
-              composed: bool = False) -> int:
-    """Run twin nodes in this process on one executor; ``composed`` links them by an IntraProcessBus."""
-    dds.configure()
-    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = {'signal': None}
-
-    def on_signal(signum: int, _frame: Any) -> None:
-        stop['signal'] = signum
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    bus = IntraProcessBus() if composed else None
-    nodes: list[TwinNode] = []
-    code = EXIT_OK
-    try:
-        try:
-            for factory in factories:
-                nodes.append(factory(intra_process_bus=bus) if bus is not None else factory())
-        except ParameterError as exc:
-            print(f'error: {exc}', file=sys.stderr)
-            return EXIT_BAD_PARAMETER
-        except (rclpy.exceptions.InvalidParameterValueException,
-                rclpy.exceptions.InvalidParameterTypeException) as exc:
-            print(f'error: {exc}', file=sys.stderr)
-            return EXIT_BAD_PARAMETER
-        if bus is not None:   # composed: nobody starts before the plant's observers are there
-            plant = next((n for n in nodes if n.get_name() == 'plant'), None)
-            if plant is not None:
-                for node in nodes:
-                    if node is not plant:
-                        node.shared_gate = plant.start_gate_open
-        executor = make_executor()
-        for node in nodes:
-            executor.add_node(node)
-        # the loop makes little cyclic garbage; a full collection every few hundred steps cost ~10 %
-        gc.collect()
-        gc.freeze()
-        gc.set_threshold(50_000, 20, 100)
-
-        def spin(timeout: float) -> None:
-            executor.spin_once(timeout_sec=0.0 if bus is not None and bus.queue else timeout)
-            if bus is not None:
-                bus.drain(2000)
-
-        stopped = lambda: stop['signal'] is not None  # noqa: E731
-        lockstep = nodes[0].lockstep
-        if lockstep:
-            for node in nodes:
-                node.start()
-        else:
-            # realtime start-up: observers first, then step 0 for everyone, then the clocks together;
-            # every node publishes step 0 before it waits for its peers' samples, so none deadlocks
-            for node in nodes:
-                node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
-            for node in nodes:
-                node.start()
-            for node in nodes:
-                node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
-            for node in nodes:
-                node.restart_clock()
-        while not stopped() and not all(n.finished for n in nodes):
-            failed = next((n for n in nodes if n.error is not None), None)
-            if failed is not None:
-                raise failed.error
-            if lockstep:
-                spin(0.05)
-                for node in nodes:
-                    if node.step == 0:
-                        node._advance_lockstep()   # the start gate opens without a message arriving
-                    node.check_timeout()
-            else:
-                spin(min([0.05] + [n.seconds_to_next_tick() for n in nodes if not n.finished]))
-        failed = next((n for n in nodes if n.error is not None), None)
-        if failed is not None:
-            raise failed.error
-        if all(n.finished for n in nodes):
-            for node in nodes:   # exiting now would take unacknowledged samples with us
-                late = node.unacknowledged_topics(node.timing.ack_timeout_s)
-                if late:
-                    raise NodeExit(EXIT_ERROR, f"a subscriber of {', '.join(late)} did not acknowledge every "
-                                   f'sample within ack_timeout_s = {node.timing.ack_timeout_s:g} s: it lost samples')
-    except NodeExit as exc:
-        if nodes:
-            nodes[0].get_logger().error(str(exc))
-        else:
-            print(f'error: {exc}', file=sys.stderr)
-        code = exc.code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code

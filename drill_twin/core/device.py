@@ -1,0 +1,124 @@
+"""What a device of the twin is: parameters, state, one update and one output function, and the
+named signals it reads and writes.
+
+Every device follows python-control's pattern for a discrete-time system (``updfcn(t, x, u,
+params)``, ``outfcn``), written for numba so that the nodes and the compiled monolithic loop run the
+very same code:
+
+- ``update(t, x, u, p)`` advances the state ``x`` (float64 array, in place) over one exchange
+  period, with the inputs ``u`` (float64 array, one value per input signal, in ``inputs`` order)
+  sampled at ``t`` [s], the time of step k-1;
+- ``output(x, p, y)`` writes the device's outputs (in ``outputs`` order) into ``y``.
+
+``pack(records, dt)`` turns the device's parameter records into the float64 vector ``p`` its
+kernels read, and ``initial(records, dt)`` gives the state of step 0. A device may also take
+*commands*: values an operator sends on a plain topic (``std_msgs/Float64``), which the node checks
+against a parameter spec and writes into ``p`` with ``command``.
+
+No rclpy here: a device knows nothing of topics; :mod:`drill_twin.core.wiring` says which
+device feeds which.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+Records = Mapping[type, Any]
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named quantity a device writes, with its SI unit and meaning."""
+
+    name: str
+    unit: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Command:
+    """An operator input on a plain ``std_msgs/Float64`` topic, checked against the spec of
+    ``record.field`` and applied to ``p`` by ``apply(p, value)``."""
+
+    topic: str
+    record: type
+    field: str
+    apply: Callable[[np.ndarray, float], None]
+    description: str
+
+
+@dataclass(frozen=True)
+class Device:
+    """One device: see the module docstring for the contract of each member."""
+
+    name: str                                   # also the name of its ROS node and executable
+    description: str
+    records: tuple[type, ...]                   # parameter records (ROS parameters of its node)
+    inputs: tuple[str, ...]                     # signals read (outputs of other devices), step k-1
+    outputs: tuple[Signal, ...]                 # signals written, step k
+    state: tuple[str, ...]                      # names of the entries of x
+    pack: Callable[[Records, float], np.ndarray]
+    initial: Callable[[Records, float], np.ndarray]
+    update: Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
+    output: Callable[[np.ndarray, np.ndarray, np.ndarray], None]
+    commands: tuple[Command, ...] = ()
+    finite_state: bool = True                   # a non-finite state after update is a failure
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.outputs)
+
+    def instance(self, records: Records, dt: float) -> 'DeviceState':
+        return DeviceState(self, records, dt)
+
+
+class NonFiniteStateError(RuntimeError):
+    """A device's state became NaN or infinite (or its integrator gave up)."""
+
+
+class DeviceState:
+    """A device at run time: its parameter vector, state, and outputs of the current step.
+
+    The node of a device holds one; the monolithic loop uses the same kernels on arrays of its own.
+    """
+
+    def __init__(self, device: Device, records: Records, dt: float) -> None:
+        self.device = device
+        self.dt = dt
+        self.records = dict(records)
+        self.p = device.pack(self.records, dt)
+        self.x = device.initial(self.records, dt)
+        self.u = np.zeros(len(device.inputs))
+        self.y = np.zeros(len(device.outputs))
+        self.commands: dict[str, float] = {}
+        device.output(self.x, self.p, self.y)
+
+    def set_records(self, records: Records) -> None:
+        """New parameters (a runtime change): repack, keeping the operator's commands."""
+        self.records = dict(records)
+        p = self.device.pack(self.records, self.dt)
+        for command in self.device.commands:
+            if command.topic in self.commands:
+                command.apply(p, self.commands[command.topic])
+        self.p = p
+
+    def command(self, command: Command, value: float) -> None:
+        self.commands[command.topic] = value
+        command.apply(self.p, value)
+
+    def step(self, t: float, inputs: Any) -> np.ndarray:
+        """Advance with ``inputs`` (one per input signal) sampled at ``t`` [s]; returns the outputs."""
+        u = self.u
+        u[:] = inputs
+        self.device.update(t, self.x, u, self.p)
+        if self.device.finite_state and not np.isfinite(self.x).all():
+            raise NonFiniteStateError(
+                f'{self.device.name}: state {dict(zip(self.device.state, self.x.tolist()))} is not finite '
+                f'after inputs {dict(zip(self.device.inputs, u.tolist()))}')
+        self.device.output(self.x, self.p, self.y)
+        return self.y
+
+    def value(self, name: str) -> float:
+        return float(self.y[self.device.output_names.index(name)])

@@ -1,0 +1,88 @@
+"""Topics of the twin and how their messages decode, derived from the wiring table.
+
+Stepped topics carry sensor_msgs/JointState samples stamped with their step's time; each wiring
+:class:`~drill_twin.core.wiring.Topic` says which signal travels in which field of which joint.
+:func:`decode` is the one way a JointState becomes numbers: the twin's own layout takes a fast
+path (fixed offsets), any other publisher's message (other joint order, extra joints) the generic one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+from ..core.wiring import TWIN, Topic, Wiring
+from ..wire import JointStateLayout, WireError, decode_joint_state
+
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+CLOCK = '/clock'
+CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+FLOAT64 = 'std_msgs/msg/Float64'
+UINT64 = 'std_msgs/msg/UInt64'
+INPUT_MISSES = 'input_misses'   # per node: inputs held for lack of a fresh sample (realtime)
+
+
+@lru_cache(maxsize=None)
+def layout(topic: Topic) -> JointStateLayout:
+    """The layout the twin's own publisher writes on ``topic``."""
+    return JointStateLayout(list(topic.joints), topic.counts)
+
+
+def decode(topic: Topic, data: bytes, signals: tuple[str, ...] | None = None) -> tuple:
+    """(sec, nanosec, *values of ``signals``) (default: all of the topic's, in message order);
+    raises WireError when the bytes are no JointState or lack one of the signals."""
+    signals = topic.signals if signals is None else signals
+    fast = layout(topic).decode(data)
+    if fast is not None:
+        if signals == topic.signals:
+            return fast
+        return (fast[0], fast[1], *(fast[2 + topic.signals.index(s)] for s in signals))
+    msg = decode_joint_state(data)
+    values = []
+    for s in signals:
+        field, joint = topic.slot(s)
+        carried = getattr(msg, field)
+        try:
+            values.append(carried[msg.name.index(joint)])
+        except (ValueError, IndexError):
+            raise WireError(f'no {field} for joint {joint!r} (joints {list(msg.name)}, '
+                            f'{len(carried)} {field} values)') from None
+    return (msg.sec, msg.nanosec, *values)
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One input of a device: ``signal`` as carried by ``topic``."""
+
+    topic: Topic
+    signal: str
+
+    @property
+    def index(self) -> int:
+        """Position of the value in a decoded fast-path tuple (after sec, nanosec)."""
+        return 2 + self.topic.signals.index(self.signal)
+
+    def read(self, data: bytes) -> tuple[int, int, float]:
+        """(sec, nanosec, value); raises WireError if the message does not carry it."""
+        return decode(self.topic, data, (self.signal,))
+
+
+def readings(wiring: Wiring, device: str) -> tuple[Reading, ...]:
+    """The readings of ``device``'s inputs, in its inputs order."""
+    return tuple(Reading(wiring.carrier(s), s) for s in wiring.sources(device))
+
+
+def recorded_topics(wiring: Wiring = TWIN) -> dict[str, tuple[str, bool]]:
+    """Every topic a recording holds (relative to the namespace, /clock absolute) -> (type, stepped)."""
+    out = {t.name: (JOINT_STATE, True) for t in wiring.topics}
+    out[CLOCK] = (CLOCK_TYPE, True)
+    for device in wiring.devices.values():
+        for command in device.commands:
+            out[command.topic] = (FLOAT64, False)
+    for name in wiring.names:
+        out[f'{name}/{INPUT_MISSES}'] = (UINT64, False)
+    return out
+
+
+def series(wiring: Wiring = TWIN) -> dict[str, Topic]:
+    """Topic-name suffix ('/joint_states', ...) -> the topic, for reading runs back."""
+    return {'/' + t.name: t for t in wiring.topics}

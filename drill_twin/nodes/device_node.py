@@ -1,0 +1,105 @@
+"""The one node class of the twin: any device of the wiring table as a ROS 2 node.
+
+Its parameters are the device's records (plus TimingParams), declared with their specs; its
+subscriptions are the topics that carry its inputs, its publishers the topics that carry its
+outputs, with the number of twin peers each has derived from the wiring. The wiring's clock source
+(the plant) also publishes ``/clock`` in lockstep and holds step 0 until ``joint_states_subscribers``
+have matched. Device commands (``speed_setpoint``) arrive as std_msgs/Float64 and are checked
+against their parameter's spec.
+
+    ros2 run drill_twin plant            # each device's executable (drill_twin.nodes.twin_runner)
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
+
+from ..core.device import NonFiniteStateError
+from ..core.params import StartGateParams
+from ..core.spec import spec_of
+from ..core.wiring import TWIN, Wiring
+from ..wire import encode_clock
+from . import qos
+from .runtime import EXIT_ERROR, NodeExit
+from .stepping import TwinNode
+
+
+class DeviceNode(TwinNode):
+    def __init__(self, name: str, wiring: Wiring = TWIN, **kwargs: Any) -> None:
+        device = wiring.devices[name]
+        self.is_clock_source = name == wiring.clock_source
+        super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())), **kwargs)
+        self.device = device
+        self.state = device.instance(self.binding.records, self.timing.dt)
+        sources = wiring.sources(name)
+        self.ports = []
+        for topic in wiring.subscribed_by(name):
+            signals = tuple(dict.fromkeys(s for s in sources if s in topic.signals))
+            port = self.add_input(topic, signals)
+            self.ports.append(port)
+            if topic.publisher == wiring.clock_source and self.clock_input is None:
+                self.clock_input = port   # realtime: output stamps follow the clock source's samples
+        # input i of the device = value j of port m
+        self.picks = [next((m, p.signals.index(s)) for m, p in enumerate(self.ports) if s in p.signals)
+                      for s in sources]
+        self.outputs = []
+        for topic in wiring.published_by(name):
+            publish = self.add_output(topic, peers=len(wiring.subscribers(topic)))
+            self.outputs.append((publish, [device.output_names.index(s) for s in topic.signals]))
+        for command in device.commands:
+            self._subscribe_command(command)
+        self.gate_topic = self.publishers_[0] if self.is_clock_source else None
+        self.gate_subscribers = self.binding.records[StartGateParams].joint_states_subscribers \
+            if self.is_clock_source else 0
+        self.clock_pub = self.create_publisher(Clock, '/clock', self.qos) \
+            if self.is_clock_source and self.lockstep else None
+        self.clock_listened = lambda: True
+        if self.clock_pub is not None:
+            self.gated.append((self.clock_pub, 0))
+            if self.bus is not None:
+                self.clock_listened = self.outside_listeners(self.clock_pub)
+
+    def _subscribe_command(self, command: Any) -> None:
+        spec = spec_of(command.record, command.field)
+
+        def on_command(msg: Float64) -> None:
+            lo = -math.inf if spec.min is None else spec.min
+            hi = math.inf if spec.max is None else spec.max
+            if not (math.isfinite(msg.data) and lo <= msg.data <= hi):
+                self.get_logger().warning(f'{command.topic} {msg.data!r} refused (expected {spec.allowed()} '
+                                          f'{spec.unit})')
+                return
+            self.state.command(command, msg.data)
+            self.get_logger().info(f'{command.topic} set to {msg.data:g} {spec.unit}')
+
+        self.create_subscription(Float64, command.topic, on_command, qos.COMMAND)
+
+    def on_parameters_changed(self, records: dict[type, Any]) -> None:
+        self.state.set_records(records)
+
+    def start_gate_open(self) -> bool:
+        return super().start_gate_open() and (
+            self.gate_topic is None or self.subscription_count(self.gate_topic) >= self.gate_subscribers)
+
+    def start_gate_waiting_for(self) -> str:
+        if self.gate_topic is not None and self.subscription_count(self.gate_topic) < self.gate_subscribers:
+            return (f'{self.gate_subscribers} subscribers on {self.gate_topic.topic_name} '
+                    f'(joint_states_subscribers; {self.subscription_count(self.gate_topic)} matched)')
+        return super().start_gate_waiting_for()
+
+    def publish_step(self, step: int, inputs: list[Any] | None) -> None:
+        if inputs is None:
+            y = self.state.y
+        else:
+            try:
+                y = self.state.step((step - 1) * self.period_ns * 1e-9, [inputs[m][j] for m, j in self.picks])
+            except NonFiniteStateError as exc:
+                raise NodeExit(EXIT_ERROR, f'step {step}: {exc}; stopping the run') from None
+        values = y.tolist()
+        for publish, index in self.outputs:
+            publish(step, [values[i] for i in index])
+        if self.clock_pub is not None and self.clock_listened():
+            self.clock_pub.publish(encode_clock(*divmod(step * self.period_ns, 1_000_000_000)))

@@ -1,0 +1,95 @@
+"""The one node runtime: DDS environment, rclpy start and shutdown, SIGINT/SIGTERM, the executor,
+and how failures become exit codes. Every executable (device nodes, the composed twin, recorder,
+replay) runs its work as ``run(body, args)``.
+
+Exit codes: 0 done; 1 failed (a node failed, a sample was lost, a non-finite state); 2 bad input
+(parameter, file); 3 a lockstep time-out. A stop by SIGINT/SIGTERM ends the body's loop (it polls
+``stopped()``) and exits 0.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from .. import dds
+from ..core.spec import ParameterError
+
+EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
+
+
+class NodeExit(Exception):
+    """Ends an executable with an exit code and a message."""
+
+    def __init__(self, code: int, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def make_executor(context: Any = None) -> Any:
+    """EventsExecutor (about 15 us a callback here, against 200 us), driven with spin_once."""
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    except ImportError:  # pragma: no cover
+        return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
+class Runtime:
+    """What a body gets: ``stopped()`` (a SIGINT/SIGTERM arrived), an ``executor``, ``spin(timeout)``,
+    and ``adopt(node)`` (spun by the executor, destroyed at shutdown)."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+        self.executor = make_executor()
+        self.nodes: list[Any] = []
+
+    def stopped(self) -> bool:
+        return self.signal is not None
+
+    def adopt(self, node: Any) -> Any:
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin(self, timeout_s: float) -> None:
+        self.executor.spin_once(timeout_sec=timeout_s)
+
+
+def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> int:
+    """Start rclpy with ``args`` (``--ros-args ...``), run ``body`` and shut down; returns the exit code."""
+    dds.configure()
+    try:
+        rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    except rclpy._rclpy_pybind11.RCLError as exc:   # e.g. a --params-file that does not parse
+        print(f'error: bad ROS arguments: {str(exc).splitlines()[0]}', file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    rt = Runtime()
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        rt.signal = signum
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return body(rt)
+    except (ParameterError, rclpy.exceptions.InvalidParameterValueException,
+            rclpy.exceptions.InvalidParameterTypeException) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    except NodeExit as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return exc.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return EXIT_OK
+    except Exception as exc:   # reported in one line, not as a traceback
+        print(f'error: failed: {type(exc).__name__}: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+    finally:
+        for node in rt.nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
