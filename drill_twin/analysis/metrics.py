@@ -2,7 +2,8 @@
 
 - stick-slip severity SSI = (max - min) / (2 mean) of the bit speed over a window
 - fraction of time stuck: |Omega1| below a threshold
-- rise time (10 % to 90 % of the step), 5 % settling time, overshoot, steady-state error
+- against the setpoint Omega_ref (its final value, from the step on): rise time (10 % to 90 % of the step),
+  5 % settling time (nan = not settled), overshoot; steady-state error over the window
 - peak and oscillation amplitude (half peak-to-peak) of a signal over a window
 """
 from __future__ import annotations
@@ -12,6 +13,8 @@ import math
 import numpy as np
 
 from ..core.summary import STUCK_SPEED
+
+SETTLE_HOLD_S = 1.0   # [s] settled only if inside the band over at least the record's last second
 
 
 def _window(t: np.ndarray, start: float | None, end: float | None) -> np.ndarray:
@@ -39,19 +42,22 @@ def amplitude(y: np.ndarray) -> float:
 
 
 def step_start(t: np.ndarray, reference: np.ndarray) -> float:
-    """Time of the first change of the reference away from its initial value (t[0] if none)."""
-    moved = np.nonzero(reference != reference[0])[0]
-    return float(t[moved[0]]) if moved.size else float(t[0])
+    """The setpoint step: the first time after which the reference stays at its final value (t[0] when it
+    never changes, as in the paper's step at t = 0); nan when the reference is unknown."""
+    if not len(reference) or not math.isfinite(reference[-1]):
+        return math.nan
+    off = np.nonzero(reference != reference[-1])[0]
+    return float(t[off[-1] + 1]) if off.size else float(t[0])
 
 
-def rise_time(t: np.ndarray, y: np.ndarray, final: float, t0: float | None = None) -> float:
-    """Time from 10 % to 90 % of the way from y(t0) to ``final``; nan if never reached."""
+def rise_time(t: np.ndarray, y: np.ndarray, target: float, t0: float | None = None) -> float:
+    """Time from 10 % to 90 % of the way from y(t0) to the setpoint ``target``; nan if 90 % is never reached."""
     t0 = t[0] if t0 is None else t0
     after = t >= t0
     tt, yy = t[after], y[after]
     start = yy[0]
-    span = final - start
-    if span == 0.0:
+    span = target - start
+    if span == 0.0 or not math.isfinite(span):
         return math.nan
     progress = (yy - start) / span
     i10 = np.nonzero(progress >= 0.1)[0]
@@ -68,44 +74,65 @@ def _cross(t: np.ndarray, p: np.ndarray, i: int, level: float) -> float:
     return float(t[i - 1] + (level - p[i - 1]) * (t[i] - t[i - 1]) / (p[i] - p[i - 1]))
 
 
-def settling_time(t: np.ndarray, y: np.ndarray, final: float, band: float = 0.05, t0: float | None = None) -> float:
-    """Time after ``t0`` from which y stays within ``band`` x |final| of ``final``; nan if it never does
-    before the end of the record."""
+def last_outside(t: np.ndarray, y: np.ndarray, target: float, band: float = 0.05,
+                 t0: float | None = None) -> float:
+    """Last time at or after ``t0`` that y is outside target +- band |target| (absolute time, interpolated
+    to the exit from the band); nan if it never is, t[-1] if it still is at the last sample."""
     t0 = t[0] if t0 is None else t0
-    tol = band * abs(final)
-    outside = np.nonzero((np.abs(y - final) > tol) & (t >= t0))[0]
+    tol = band * abs(target)
+    outside = np.nonzero((np.abs(y - target) > tol) & (t >= t0))[0]
     if not outside.size:
-        return 0.0
+        return math.nan
     last = outside[-1]
     if last == len(t) - 1:
-        return math.nan
-    # interpolate the last exit from the band between samples last and last+1
-    e0, e1 = abs(y[last] - final) - tol, abs(y[last + 1] - final) - tol
+        return float(t[last])
+    e0, e1 = abs(y[last] - target) - tol, abs(y[last + 1] - target) - tol
     frac = e0 / (e0 - e1) if e0 != e1 else 1.0
-    return float(t[last] + frac * (t[last + 1] - t[last]) - t0)
+    return float(t[last] + frac * (t[last + 1] - t[last]))
 
 
-def overshoot(y: np.ndarray, final: float, start: float) -> float:
-    """Peak beyond ``final`` as a fraction of the step final - start (0 if none)."""
-    span = final - start
-    if span == 0.0:
+def settling_time(t: np.ndarray, y: np.ndarray, target: float, band: float = 0.05, t0: float | None = None,
+                  hold: float = SETTLE_HOLD_S) -> float:
+    """Time from the setpoint step ``t0`` until y last leaves the band target +- band |target| (the setpoint,
+    not the signal's own mean). nan = not settled: y is outside the band at any sample of the last ``hold``
+    seconds of the record (so it was not seen to stay in), or the target is 0 or unknown."""
+    t0 = t[0] if t0 is None else t0
+    if target == 0.0 or not math.isfinite(target):
         return math.nan
-    peak = np.max((y - final) / span)
+    exit_ = last_outside(t, y, target, band, t0)
+    if math.isnan(exit_):
+        return 0.0
+    if exit_ > t[-1] - hold:
+        return math.nan
+    return exit_ - t0
+
+
+def overshoot(y: np.ndarray, target: float, start: float) -> float:
+    """Peak beyond the setpoint ``target`` as a fraction of the step target - start (0 if none)."""
+    span = target - start
+    if span == 0.0 or not math.isfinite(span):
+        return math.nan
+    peak = np.max((y - target) / span)
     return max(0.0, float(peak))
 
 
 def speed_metrics(t: np.ndarray, y: np.ndarray, reference: np.ndarray, window: tuple[float, float]) -> dict:
-    """Step metrics of one speed signal against the reference, final value = mean over ``window``."""
+    """Step metrics of one speed signal against the setpoint (the reference's final value, from the step
+    instant on); window metrics (mean, error, min, max) over ``window``."""
     w = _window(t, *window)
-    final = float(np.mean(y[w]))
+    target = float(reference[-1]) if len(reference) else math.nan
     t0 = step_start(t, reference)
-    start = float(y[np.searchsorted(t, t0)])
+    after = t >= t0 if math.isfinite(t0) else np.zeros(len(t), bool)
+    start = float(y[after][0]) if after.any() else math.nan
     return {
-        'final_mean': final,
+        'setpoint_rad_s': target,
+        'step_time_s': t0,
+        'final_mean': float(np.mean(y[w])),
         'steady_state_error': float(np.mean(reference[w] - y[w])),
-        'rise_time_s': rise_time(t, y, final, t0),
-        'settling_time_5pct_s': settling_time(t, y, final, 0.05, t0),
-        'overshoot': overshoot(y[t >= t0], final, start),
+        'rise_time_s': rise_time(t, y, target, t0) if after.any() else math.nan,
+        'settling_time_5pct_s': settling_time(t, y, target, 0.05, t0) if after.any() else math.nan,
+        'last_outside_5pct_s': last_outside(t, y, target, 0.05, t0) if after.any() else math.nan,
+        'overshoot': overshoot(y[after], target, start) if after.any() else math.nan,
         'min': float(np.min(y[w])), 'max': float(np.max(y[w])),
     }
 
