@@ -8,21 +8,49 @@ from typing import Sequence
 
 import numpy as np
 
+from ..core.config import ConfigError
+from .fmt import num, pct, span
 from .metrics import run_metrics
 from .plots import plot_run, plot_signal
 from .recording import Recording, read_recording
 
 
+def check_window(window: tuple[float | None, float | None] | None, t: np.ndarray) -> None:
+    """Refuse a --window that is not 0 <= START < END within the run (ConfigError: one line, exit 2)."""
+    if window is None:
+        return
+    lo, hi = window
+    text = '--window ' + ':'.join('' if v is None else f'{v:g}' for v in window)
+    t0, t1 = float(t[0]), float(t[-1])
+    slack = 0.5 * (t1 - t0) / max(len(t) - 1, 1)   # half a sample
+    expected = f'expected START:END in seconds with {t0:g} <= START < END <= {t1:g} (the run)'
+    a, b = (t0 if lo is None else lo), (t1 if hi is None else hi)
+    if not (math.isfinite(a) and math.isfinite(b)):
+        problem = 'not a finite number'
+    elif a < 0 or b < 0:
+        problem = 'negative time'
+    elif b <= a:
+        problem = 'END is not after START'
+    elif a < t0 - slack:
+        problem = f'START before the run, which starts at {t0:g} s'
+    elif a >= t1 or b > t1 + slack:
+        problem = f'past the run, which ends at {t1:g} s'
+    else:
+        return
+    raise ConfigError(f'{text}: {problem}; {expected}')
+
+
 def metrics_of(rec: Recording, window: tuple[float | None, float | None] | None = None) -> dict:
     js = rec.joint_states
     c = js.columns
+    check_window(window, js.t)
     ref = rec.reference_at_joint_states()
     return {'bag': str(rec.path), 'samples': int(len(js.t)), 'duration_s': float(js.t[-1] - js.t[0]),
             **run_metrics(js.t, c['omega1'], c['omega2'], ref, c['t2_applied'], c['phi2'] - c['phi1'], window)}
 
 
 def _clean(value):
-    """JSON without NaN: not-reached times become null."""
+    """JSON without NaN: not-settled and not-reached times become null."""
     if isinstance(value, dict):
         return {k: _clean(v) for k, v in value.items()}
     if isinstance(value, list):
@@ -32,33 +60,33 @@ def _clean(value):
     return value
 
 
-def _fmt(v) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return 'n/a'
-    return f'{v:.4g}' if isinstance(v, float) else str(v)
+def settling_text(s: dict) -> str:
+    """'12.34 s' or 'not settled (outside the band at 59.54 s)'."""
+    if math.isfinite(s['settling_time_5pct_s']):
+        return num(s['settling_time_5pct_s'], 's')
+    if not math.isfinite(s['setpoint_rad_s']) or s['setpoint_rad_s'] == 0:
+        return 'n/a (no non-zero setpoint)'
+    return f"not settled (outside the band at {num(s['last_outside_5pct_s'], 's')})"
 
 
-def _secs(v) -> str:
-    s = _fmt(v)
-    return s if s == 'n/a' else f'{s} s'
+def _step_line(label: str, s: dict) -> str:
+    return (f"{label}mean {num(s['final_mean'], 'rad/s')}, min {num(s['min'], 'rad/s')}, "
+            f"max {num(s['max'], 'rad/s')}, steady-state error {num(s['steady_state_error'], 'rad/s')}; "
+            f"to Omega_ref = {num(s['setpoint_rad_s'], 'rad/s')}: rise {num(s['rise_time_s'], 's', 'not reached')}, "
+            f"5 % settling {settling_text(s)}, overshoot {pct(s['overshoot'])}")
 
 
 def metric_lines(m: dict) -> list[str]:
-    b, t = m['bit_speed'], m['table_speed']
     return [
-        f"window                 {m['window_s'][0]:.2f} .. {m['window_s'][1]:.2f} s",
-        f"stick-slip severity    {_fmt(m['stick_slip_severity'])}  ((max-min)/(2 mean) of Omega1)",
-        f"time stuck             {100 * m['stuck_fraction']:.1f} % (|Omega1| < {m['stuck_threshold_rad_s']} rad/s)",
-        f"bit   Omega1           mean {_fmt(b['final_mean'])} rad/s, min {_fmt(b['min'])}, max {_fmt(b['max'])}; "
-        f"rise {_secs(b['rise_time_s'])}, 5 % settling {_secs(b['settling_time_5pct_s'])}, "
-        f"overshoot {_fmt(100 * b['overshoot'])} %, steady-state error {_fmt(b['steady_state_error'])} rad/s",
-        f"table Omega2           mean {_fmt(t['final_mean'])} rad/s; rise {_secs(t['rise_time_s'])}, "
-        f"5 % settling {_secs(t['settling_time_5pct_s'])}, overshoot {_fmt(100 * t['overshoot'])} %, "
-        f"steady-state error {_fmt(t['steady_state_error'])} rad/s",
-        f"table torque T2        peak {_fmt(m['table_torque']['peak_abs_Nm'])} N m, "
-        f"oscillation amplitude {_fmt(m['table_torque']['amplitude_Nm'])} N m",
-        f"twist phi2 - phi1      peak {_fmt(m['twist']['peak_abs_rad'])} rad, "
-        f"oscillation amplitude {_fmt(m['twist']['amplitude_rad'])} rad",
+        f"window                 {span(m['window_s'][0], m['window_s'][1], 's')}",
+        f"stick-slip severity    {num(m['stick_slip_severity'])} ((max-min)/(2 mean) of Omega1, dimensionless)",
+        f"time stuck             {pct(m['stuck_fraction'])} (|Omega1| < {num(m['stuck_threshold_rad_s'], 'rad/s')})",
+        _step_line('bit   Omega1           ', m['bit_speed']),
+        _step_line('table Omega2           ', m['table_speed']),
+        f"table torque T2        peak {num(m['table_torque']['peak_abs_Nm'], 'N m')}, "
+        f"oscillation amplitude {num(m['table_torque']['amplitude_Nm'], 'N m')}",
+        f"twist phi2 - phi1      peak {num(m['twist']['peak_abs_rad'], 'rad')}, "
+        f"oscillation amplitude {num(m['twist']['amplitude_rad'], 'rad')}",
     ]
 
 
@@ -81,14 +109,15 @@ def compare(bags: Sequence[Path], out_dir: Path, window=None) -> tuple[list[dict
 
 
 def compare_table(names: Sequence[str], ms: Sequence[dict]) -> str:
-    head = '| run | SSI | stuck | Ω1 mean | Ω1 min | Ω1 max | Ω2 settling 5 % | T2 peak | twist amplitude |'
-    lines = [head, '|' + '---|' * 9]
+    head = ('| run | SSI | stuck [%] | Ω1 mean [rad/s] | Ω1 min [rad/s] | Ω1 max [rad/s] | Ω2 5 % settling [s] | '
+            'Ω1 5 % settling [s] | T2 peak [N m] | twist amplitude [rad] |')
+    lines = [head, '|' + '---|' * 10]
     for n, m in zip(names, ms):
-        b = m['bit_speed']
-        lines.append(f"| {n} | {_fmt(m['stick_slip_severity'])} | {100 * m['stuck_fraction']:.1f} % | "
-                     f"{_fmt(b['final_mean'])} | {_fmt(b['min'])} | {_fmt(b['max'])} | "
-                     f"{_secs(m['table_speed']['settling_time_5pct_s'])} | "
-                     f"{_fmt(m['table_torque']['peak_abs_Nm'])} N m | {_fmt(m['twist']['amplitude_rad'])} rad |")
+        b, t = m['bit_speed'], m['table_speed']
+        settle = [num(x['settling_time_5pct_s'], missing='not settled') for x in (t, b)]
+        lines.append(f"| {n} | {num(m['stick_slip_severity'])} | {num(100 * m['stuck_fraction'])} | "
+                     f"{num(b['final_mean'])} | {num(b['min'])} | {num(b['max'])} | {settle[0]} | {settle[1]} | "
+                     f"{num(m['table_torque']['peak_abs_Nm'])} | {num(m['twist']['amplitude_rad'])} |")
     return '\n'.join(lines)
 
 
