@@ -20,7 +20,7 @@ def check_window(window: tuple[float | None, float | None] | None, t: np.ndarray
     if window is None:
         return
     lo, hi = window
-    text = '--window ' + ':'.join('' if v is None else f'{v:g}' for v in window)
+    text = "--window '" + ':'.join('' if v is None else f'{v:g}' for v in window) + "'"
     t0, t1 = float(t[0]), float(t[-1])
     slack = 0.5 * (t1 - t0) / max(len(t) - 1, 1)   # half a sample
     expected = f'expected START:END in seconds with {t0:g} <= START < END <= {t1:g} (the run)'
@@ -29,12 +29,14 @@ def check_window(window: tuple[float | None, float | None] | None, t: np.ndarray
         problem = 'not a finite number'
     elif a < 0 or b < 0:
         problem = 'negative time'
-    elif b <= a:
+    elif lo is not None and hi is not None and hi <= lo:
         problem = 'END is not after START'
     elif a < t0 - slack:
         problem = f'START before the run, which starts at {t0:g} s'
     elif a >= t1 or b > t1 + slack:
         problem = f'past the run, which ends at {t1:g} s'
+    elif b <= a:
+        problem = 'END is not after START'
     else:
         return
     raise ConfigError(f'{text}: {problem}; {expected}')
@@ -70,9 +72,10 @@ def settling_text(s: dict) -> str:
 
 
 def _step_line(label: str, s: dict) -> str:
+    not_reached = 'not reached' if math.isfinite(s['setpoint_rad_s']) else 'n/a'
     return (f"{label}mean {num(s['final_mean'], 'rad/s')}, min {num(s['min'], 'rad/s')}, "
             f"max {num(s['max'], 'rad/s')}, steady-state error {num(s['steady_state_error'], 'rad/s')}; "
-            f"to Omega_ref = {num(s['setpoint_rad_s'], 'rad/s')}: rise {num(s['rise_time_s'], 's', 'not reached')}, "
+            f"to Omega_ref = {num(s['setpoint_rad_s'], 'rad/s')}: rise {num(s['rise_time_s'], 's', not_reached)}, "
             f"5 % settling {settling_text(s)}, overshoot {pct(s['overshoot'])}")
 
 
