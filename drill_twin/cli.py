@@ -305,6 +305,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if '--window' in argv[:-1] and argv[argv.index('--window') + 1].startswith('-'):   # argparse: an option
+        i = argv.index('--window')
+        argv[i:i + 2] = [f'--window={argv[i + 1]}']
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
