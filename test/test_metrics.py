@@ -57,3 +57,56 @@ def test_run_metrics_window_and_steady_state_error():
     assert m['stick_slip_severity'] == pytest.approx(0.5 / 9.0, rel=1e-3)
     with pytest.raises(ValueError, match='no samples'):
         run_metrics(T, w1, w2, ref, w2, w2, window=(100.0, 200.0))
+
+
+# --- against the setpoint, and "not settled"
+
+from drill_twin.analysis.metrics import last_outside, speed_metrics  # noqa: E402
+
+
+def test_settling_is_to_the_setpoint_not_to_the_signals_own_mean():
+    y = 11.0 * (1.0 - np.exp(-T / 2.0))           # settles at 11, 10 % above the setpoint 10
+    assert math.isnan(settling_time(T, y, 10.0, 0.05))
+    assert last_outside(T, y, 10.0, 0.05) == T[-1]   # still outside the band at the last sample
+    # to its own final value it would settle at 2 ln 20 s: the old, wrong answer
+    assert settling_time(T, y, 11.0, 0.05) == pytest.approx(2.0 * math.log(20.0), rel=1e-4)
+
+
+@pytest.mark.parametrize('margin, settled', [(0.5, False), (1.5, True)])
+def test_not_settled_when_the_band_is_entered_within_the_last_second(margin, settled):
+    end = T[-1]
+    tau = (end - margin) / math.log(20.0)           # enters the +-5 % band margin seconds before the end
+    y = 10.0 * (1.0 - np.exp(-T / tau))
+    s = settling_time(T, y, 10.0, 0.05)
+    if settled:
+        assert s == pytest.approx(end - margin, abs=2e-3)
+    else:
+        assert math.isnan(s)
+    assert last_outside(T, y, 10.0, 0.05) == pytest.approx(end - margin, abs=2e-3)
+
+
+def test_a_signal_inside_the_band_throughout_settles_at_zero_and_a_zero_setpoint_never_settles():
+    assert settling_time(T, np.full_like(T, 10.2), 10.0, 0.05) == 0.0
+    assert math.isnan(last_outside(T, np.full_like(T, 10.2), 10.0, 0.05))
+    assert math.isnan(settling_time(T, np.zeros_like(T), 0.0, 0.05))
+
+
+def test_step_metrics_from_the_setpoint_step_and_against_the_setpoint():
+    t0, tau = 5.0, 1.5
+    ref = np.where(T < t0, 0.0, 10.0)
+    bit = np.where(T < t0, 0.0, 10.0 * (1.0 - np.exp(-(T - t0) / tau)))
+    table = np.where(T < t0, 0.0, 12.0 * (1.0 - np.exp(-(T - t0) / tau)))   # ends 20 % above the setpoint
+    slow = np.where(T < t0, 0.0, 8.0 * (1.0 - np.exp(-(T - t0) / tau)))     # never reaches 90 % of it
+    b = speed_metrics(T, bit, ref, (40.0, 60.0))
+    assert b['step_time_s'] == pytest.approx(t0)
+    assert b['setpoint_rad_s'] == 10.0
+    assert b['settling_time_5pct_s'] == pytest.approx(tau * math.log(20.0), rel=1e-3)
+    assert b['rise_time_s'] == pytest.approx(tau * math.log(9.0), rel=1e-3)
+    assert b['overshoot'] == 0.0
+    t = speed_metrics(T, table, ref, (40.0, 60.0))
+    assert math.isnan(t['settling_time_5pct_s'])
+    assert t['overshoot'] == pytest.approx(0.2, abs=1e-6)
+    # 10 % and 90 % of the setpoint (1 and 9 rad/s) on 12 (1 - exp(-s/tau)): s = tau ln(12/11), tau ln(12/3)
+    assert t['rise_time_s'] == pytest.approx(tau * math.log(11.0 / 3.0), rel=1e-3)
+    s = speed_metrics(T, slow, ref, (40.0, 60.0))
+    assert math.isnan(s['rise_time_s']) and math.isnan(s['settling_time_5pct_s'])
