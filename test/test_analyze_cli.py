@@ -1,0 +1,73 @@
+"""`drill-twin analyze` through the real CLI on a synthetic bag whose answers are known analytically."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from conftest import BIN
+from drill_twin.bag.writer import BagWriter, qos_profile
+from drill_twin.nodes.messages import JOINT_STATES, TORQUE_COMMAND
+
+QOS = [qos_profile('keep_last', 2000, 'reliable', 'transient_local')]
+TAU, N = 2.0, 6001          # 100 Hz, 0..60 s; step to 10 rad/s at t = 0
+
+
+def step_bag(bag_dir: Path) -> Path:
+    """Bit: 10 (1 - exp(-t/tau)), settles at tau ln 20; table: 11 (1 - exp(-t/tau)), never within 5 % of 10."""
+    w = BagWriter(bag_dir)
+    js = w.add_topic('/drill/joint_states', 'sensor_msgs/msg/JointState', QOS)
+    cmd = w.add_topic('/drill/torque_command', 'sensor_msgs/msg/JointState', QOS)
+    for k in range(N):
+        t = k / 100.0
+        sec, nsec = divmod(k * 10_000_000, 1_000_000_000)
+        bit, table = 10.0 * (1 - math.exp(-t / TAU)), 11.0 * (1 - math.exp(-t / TAU))
+        w.write(js, JOINT_STATES.encode(sec, nsec, [table * t, bit * t, table, bit, 3000.0, 500.0]), k * 10_000_000, 1)
+        w.write(cmd, TORQUE_COMMAND.encode(sec, nsec, [10.0 if k else 0.0, 3000.0]), k * 10_000_000, 1)
+    w.close({'note': 'synthetic step'})
+    return bag_dir
+
+
+def analyze(bag: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(BIN / 'drill-twin'), 'analyze', str(bag), '--out', str(out), *extra],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_settling_to_the_setpoint_and_not_settled(tmp_path):
+    bag = step_bag(tmp_path / 'step')
+    r = analyze(bag, tmp_path / 'out')
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    assert m['bit_speed']['settling_time_5pct_s'] == pytest.approx(TAU * math.log(20.0), abs=0.01)
+    assert m['table_speed']['settling_time_5pct_s'] is None            # settles at 11, not within 5 % of 10
+    assert m['table_speed']['overshoot'] == pytest.approx(0.1, abs=1e-4)
+    table = next(line for line in r.stdout.splitlines() if 'table Omega2' in line)
+    assert '5 % settling not settled' in table
+    bit = next(line for line in r.stdout.splitlines() if 'bit   Omega1' in line)
+    assert '5 % settling 5.991 s' in bit                                # 2 ln 20 = 5.9915
+
+
+@pytest.mark.parametrize('window, problem', [
+    ('60:30', 'END is not after START'), ('10:10', 'END is not after START'),
+    ('-5:10', 'negative'), ('abc', 'expected START:END'), ('1:2:3', 'expected START:END'),
+    ('nan:10', 'not a finite number'), ('0:100', 'past the run'), ('70:', 'past the run')])
+def test_a_bad_window_is_one_line_and_exit_2(tmp_path, window, problem):
+    bag = step_bag(tmp_path / 'step')
+    r = analyze(bag, tmp_path / 'out', '--window', window)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert 'Traceback' not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and '--window' in lines[0] and problem in lines[0], r.stderr
+    assert 'START:END' in lines[0]
+    assert not (tmp_path / 'out' / 'metrics.json').exists()
+
+
+def test_a_good_window_is_used(tmp_path):
+    bag = step_bag(tmp_path / 'step')
+    r = analyze(bag, tmp_path / 'out', '--window', '30:50')
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    assert m['window_s'] == [30.0, 50.0]
