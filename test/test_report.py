@@ -20,7 +20,7 @@ def test_report_from_recorded_runs(tmp_path, ros_domain):
     text = (out / 'report.md').read_text()
     for fig in re.findall(r'!\[[^]]*\]\(([^)]+)\)', text):
         assert (out / fig).stat().st_size > 10_000, fig
-    assert len(re.findall(r'!\[', text)) == 5
+    assert len(re.findall(r'!\[', text)) == 6   # Figs. 5-7, all runs, the printed sign over 400 s, the map
     # the table's late-window bit-speed means are those of the recorded bags, read by rosbags
     store = get_typestore(Stores.ROS2_JAZZY)
     for run in RUNS:
@@ -34,6 +34,10 @@ def test_report_from_recorded_runs(tmp_path, ros_domain):
         mean_in_table = float(row.split('|')[4])
         assert abs(mean_in_table - sum(late) / len(late)) < 5e-4 * abs(mean_in_table), (run, row)
     assert "e = Ω1 − Ω_ref" in text and 'without much oscillation' in text
+    # settling is to the setpoint: with PI + compensation neither speed settles in 60 s (bags, four processes)
+    row = next(line for line in text.splitlines() if line.startswith('| paper_pi_compensation |'))
+    assert row.split('|')[7:9] == [' not settled ', ' not settled ']
+    assert '**Fails**: Fig. 6' in text and '**Fails**: Fig. 7' in text
     for label in ('open loop', "paper's PI + compensation"):   # stick-slip at low setpoints, none at 10 and above
         row = next(line for line in text.splitlines() if line.startswith(f'| {label}: '))
         cells = row.strip('|').split('|')[1:]
