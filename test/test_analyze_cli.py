@@ -9,8 +9,13 @@ from pathlib import Path
 import pytest
 
 from conftest import BIN
-from drill_twin.bag.writer import BagWriter, qos_profile
-from drill_twin.nodes.messages import JOINT_STATES, TORQUE_COMMAND
+from drill_twin.bag.writer import BagWriter
+from drill_twin.core.wiring import TWIN
+from drill_twin.interface.qos import qos_profile
+from drill_twin.interface.topics import layout
+
+JOINT_STATES = layout(TWIN.carrier('omega1'))
+TORQUE_COMMAND = layout(TWIN.carrier('t2_command'))
 
 QOS = [qos_profile('keep_last', 2000, 'reliable', 'transient_local')]
 TAU, N = 2.0, 6001          # 100 Hz, 0..60 s; step to 10 rad/s at t = 0
