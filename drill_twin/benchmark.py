@@ -19,7 +19,7 @@ SCENARIO = 'paper_pi_compensation'
 
 
 def _records():
-    from .cli import default_params_file, scenario_path
+    from .paths import default_params_file, scenario_path
     scenario = load_scenario(scenario_path(SCENARIO))
     return scenario, resolve(default_params_file(), scenario)
 

@@ -1,10 +1,14 @@
-"""Generated documentation: the parameter table of the README, from the parameter specs."""
+"""Generated documentation: the README's parameter and interface tables, from the parameter specs and
+the wiring table (``python -m drill_twin.docs`` prints both; the tests hold the README to them)."""
 from __future__ import annotations
 
 from dataclasses import fields
 
 from .core.config import NODE_RECORDS
 from .core.params import TimingParams
+from .core.spec import spec_of
+from .core.wiring import FIELDS, TWIN, Wiring
+from .interface.topics import CLOCK, INPUT_MISSES
 
 
 def _row(f) -> str:
@@ -23,5 +27,34 @@ def parameter_table() -> str:
     return '\n'.join(lines)
 
 
+def _signal(wiring: Wiring, name: str) -> str:
+    device = next(d for d in wiring.devices.values() if name in d.output_names)
+    s = device.outputs[device.output_names.index(name)]
+    return f'`{name}` {s.description} [{s.unit}]'
+
+
+def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
+    lines = ['| topic | type | from → to | content (SI units) |', '|---|---|---|---|']
+    for t in wiring.topics:
+        readers = ', '.join(wiring.subscribers(t)) or 'observers'
+        joints = ', '.join(f'`{j}`' for j in t.joints)
+        content = '; '.join(f"{f}: {', '.join(_signal(wiring, s) for s in getattr(t, f))}"
+                            for f in FIELDS if getattr(t, f))
+        lines.append(f'| `/{namespace}/{t.name}` | sensor_msgs/JointState | {t.publisher} → {readers} | '
+                     f'joint{"s" if len(t.joints) > 1 else ""} {joints}: {content} |')
+    for name, device in wiring.devices.items():
+        for c in device.commands:
+            spec = spec_of(c.record, c.field)
+            lines.append(f'| `/{namespace}/{c.topic}` | std_msgs/Float64 | operator → {name} | '
+                         f'{c.description}; allowed {spec.allowed()} |')
+    lines.append(f'| `{CLOCK}` | rosgraph_msgs/Clock | {wiring.clock_source} (lockstep only) | '
+                 'simulation time of each step |')
+    lines.append(f'| `/{namespace}/<node>/{INPUT_MISSES}` | std_msgs/UInt64 | each node (realtime only) | '
+                 'inputs held for lack of a fresh sample, total (also logged) |')
+    return '\n'.join(lines)
+
+
 if __name__ == '__main__':
     print(parameter_table())
+    print()
+    print(interface_table())

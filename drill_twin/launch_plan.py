@@ -14,8 +14,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from .core.config import load_scenario, resolve, ros_parameter_file, with_timing
-from .core.params import ParameterError, StartGateParams, TimingParams, from_mapping
+from .core.config import gated_records, load_scenario, resolve, ros_parameter_file, with_timing
+from .core.params import ParameterError, TimingParams, from_mapping
 from .core.wiring import TWIN
 
 
@@ -52,10 +52,7 @@ def launch_nodes(share: Path, namespace: str = 'drill', params_file: str = '', s
     timing['observers'] = int(record)
     from_mapping(TimingParams, timing)   # checked at the door: ranges, choices
     records = with_timing(records, **timing)
-    source = dict(records[TWIN.clock_source])
-    gate = TWIN.published_by(TWIN.clock_source)[0]
-    source[StartGateParams] = StartGateParams(joint_states_subscribers=len(TWIN.subscribers(gate)) + int(record))
-    records[TWIN.clock_source] = source
+    records = gated_records(records, int(record))
     ros = ros_parameter_file(records, namespace)
     nodes = [LaunchNode(n, n, namespace, ros[f'/{namespace}/{n}']['ros__parameters']) for n in TWIN.names]
     if record:

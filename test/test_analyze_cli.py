@@ -76,3 +76,19 @@ def test_a_good_window_is_used(tmp_path):
     assert r.returncode == 0, r.stderr
     m = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
     assert m['window_s'] == [30.0, 50.0]
+
+
+def test_export_writes_every_recorded_signal_with_units(tmp_path):
+    import numpy as np
+    bag = step_bag(tmp_path / 'step')
+    out = tmp_path / 'step.csv'
+    r = subprocess.run([str(BIN / 'drill-twin'), 'export', str(bag), '--out', str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    header = out.read_text().splitlines()[0].split(',')
+    assert header == ['t_s', 'phi2_rad', 'phi1_rad', 'omega2_rad_s', 'omega1_rad_s', 't2_applied_Nm', 't_lob_Nm',
+                      'omega_ref_rad_s', 't2_command_Nm']
+    data = np.loadtxt(out, delimiter=',', skiprows=1)
+    assert data.shape == (N, len(header))
+    assert data[1, header.index('omega_ref_rad_s')] == 10.0 and data[0, header.index('omega_ref_rad_s')] == 0.0
+    assert data[-1, header.index('omega1_rad_s')] == pytest.approx(10.0 * (1 - math.exp(-60.0 / TAU)))

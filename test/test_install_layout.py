@@ -1,7 +1,6 @@
 """`colcon build` of a workspace holding the package installs the layout ros2 run/launch expect."""
 from __future__ import annotations
 
-import ast
 import os
 import sys
 import shutil

@@ -8,6 +8,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..core.wiring import TWIN
 from ..core.config import ConfigError
 from .fmt import num, pct, span
 from .metrics import run_metrics
@@ -124,13 +125,31 @@ def compare_table(names: Sequence[str], ms: Sequence[dict]) -> str:
     return '\n'.join(lines)
 
 
+def column_name(signal: str, unit: str) -> str:
+    """A CSV column with its unit: omega1_rad_s, t2_command_Nm, current_A."""
+    return f"{signal}_{unit.replace('/', '_').replace(' ', '')}"
+
+
 def export_csv(bag: Path, out: Path) -> Path:
-    """joint_states (and the reference) as CSV, one row per sample."""
+    """Every recorded signal as CSV, one row per joint_states sample (columns from the wiring, units in
+    their names; a signal whose topic was not recorded is left out, a missing sample is empty)."""
     rec = read_recording(bag)
     js = rec.joint_states
-    cols = ['phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob']
-    data = np.column_stack([js.t] + [js.columns[c] for c in cols] + [rec.reference_at_joint_states()])
+    names, cols = ['t_s'], [js.t]
+    for series in rec.series.values():
+        for signal, values in series.columns.items():
+            names.append(column_name(signal, TWIN.unit(signal)))
+            cols.append(_on(js.t, series.t, values))
     out.parent.mkdir(parents=True, exist_ok=True)
-    header = 't_s,phi2_rad,phi1_rad,omega2_rad_s,omega1_rad_s,t2_applied_Nm,t_lob_Nm,omega_ref_rad_s'
-    np.savetxt(out, data, delimiter=',', header=header, comments='', fmt='%.17g')
+    np.savetxt(out, np.column_stack(cols), delimiter=',', header=','.join(names), comments='', fmt='%.17g')
+    return out
+
+
+def _on(t: np.ndarray, t_series: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``values`` (sampled at ``t_series``) at the times ``t``: NaN where it has no sample."""
+    out = np.full(len(t), np.nan)
+    index = np.searchsorted(t_series, t)
+    ok = index < len(t_series)
+    ok[ok] = np.abs(t_series[index[ok]] - t[ok]) < 1e-9
+    out[ok] = values[index[ok]]
     return out

@@ -190,3 +190,12 @@ def with_timing(records: dict[str, dict[type, Any]], **changes: Any) -> dict[str
     """The same records with TimingParams fields changed on every node."""
     return {node: {cls: (replace(rec, **changes) if cls is TimingParams else rec) for cls, rec in recs.items()}
             for node, recs in records.items()}
+
+
+def gated_records(records: dict[str, dict[type, Any]], observers: int) -> dict[str, dict[type, Any]]:
+    """The records with the clock source's start gate counting its twin peers (from the wiring)
+    plus ``observers`` more subscribers of its first topic."""
+    source = dict(records[TWIN.clock_source])
+    gate = TWIN.published_by(TWIN.clock_source)[0]
+    source[StartGateParams] = StartGateParams(joint_states_subscribers=len(TWIN.subscribers(gate)) + observers)
+    return {**records, TWIN.clock_source: source}

@@ -1,0 +1,199 @@
+"""The verbs of ``drill-twin``: each takes the parsed arguments and returns an exit code."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .core.config import ConfigError, Scenario, load_scenario, resolve, twin_config
+from .core.summary import summarize
+from .core.twin import run_monolithic
+from .paths import default_params_file, scenario_path
+
+PAPER_SCENARIOS = ('paper_pi_compensation', 'paper_open_loop')
+
+
+def _load(args: argparse.Namespace) -> tuple[Scenario, dict]:
+    scenario = load_scenario(scenario_path(args.scenario))
+    params = Path(args.params) if args.params else default_params_file()
+    return scenario, resolve(params, scenario)
+
+
+def cmd_monolithic(args: argparse.Namespace) -> int:
+    scenario, records = _load(args)
+    t0 = time.perf_counter()
+    traj = run_monolithic(twin_config(records))
+    wall = time.perf_counter() - t0
+    print(f'{scenario.name}: monolithic, {len(traj.t) - 1} steps in {wall:.3f} s wall')
+    for line in summarize(traj.t, traj.omega1, traj.omega2).lines():
+        print('  ' + line)
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .launcher import run_scenario
+    scenario, records = _load(args)
+    name = args.name or scenario.name
+    run_dir = Path(args.log_dir) / name
+    print(f'{name}: {scenario.description or scenario.name}')
+    layout = 'composed in one process' if args.one_process else 'in four processes'
+    print(f'  four nodes {layout}, namespace /{args.namespace}, logs in {run_dir}/')
+    bag_dir = None if args.no_record else Path(args.bag_dir) / name
+    if bag_dir is not None:
+        print(f'  recording to {bag_dir}/')
+    result = run_scenario(scenario, records, run_dir, namespace=args.namespace,
+                          progress=None if args.quiet else sys.stdout, bag_dir=bag_dir, overwrite=args.overwrite,
+                          one_process=args.one_process)
+    for m in result.messages:
+        print(f'  error: {m}' if result.exit_code else f'  {m}', file=sys.stderr if result.exit_code else sys.stdout)
+    if result.summary is not None:
+        for line in result.summary.lines():
+            print('  ' + line)
+    print(f'  wall time        {result.wall_s:.2f} s in all; the loop ran at {result.real_time_factor:.1f}x '
+          'real time (start-up excluded)')
+    _write_csv(run_dir / 'joint_states.csv', result.samples, records)
+    return result.exit_code
+
+
+def _write_csv(path: Path, samples, records) -> None:
+    from .core.params import TimingParams
+    dt = records['plant'][TimingParams].dt
+    with open(path, 'w') as f:
+        f.write('t_s,phi2_rad,phi1_rad,omega2_rad_s,omega1_rad_s,t2_applied_Nm,t_lob_Nm\n')
+        for row in samples:
+            f.write(','.join([f'{row[0] * dt:.9f}'] + [repr(float(v)) for v in row[1:]]) + '\n')
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    args.overwrite = True   # the canonical paper runs replace their own bags from a previous call
+    worst = 0
+    for name in PAPER_SCENARIOS:
+        args.scenario, args.name = name, None
+        code = cmd_run(args)
+        worst = worst or code
+        print()
+    if worst == 0:
+        print('analyse a run: drill-twin analyze bags/paper_pi_compensation; '
+              'the full comparison with the paper: drill-twin report')
+    return worst
+
+
+def _window(text: str | None):
+    if not text:
+        return None
+    try:
+        lo, hi = (float(x) if x else None for x in text.split(':'))
+    except ValueError:
+        raise ConfigError(f'--window {text!r}: expected START:END in seconds (either may be empty)') from None
+    return lo, hi
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis.analyze import analyze, metric_lines
+    bag = Path(args.bag)
+    out = Path(args.out) if args.out else Path('results') / (bag.stem if bag.is_file() else bag.name)
+    m, pngs = analyze(bag, out, _window(args.window))
+    print(f'{bag}: {m["samples"]} samples, {m["duration_s"]:.2f} s')
+    for line in metric_lines(m):
+        print('  ' + line)
+    print(f'  wrote {out / "metrics.json"}, ' + ', '.join(str(p) for p in pngs))
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .analysis.analyze import compare, compare_table
+    bags = [Path(b) for b in args.bags]
+    out = Path(args.out)
+    ms, pngs = compare(bags, out, _window(args.window))
+    names = [b.stem if b.is_file() else b.name for b in bags]
+    table = compare_table(names, ms)
+    (out / 'compare.md').write_text(table + '\n')
+    print(table)
+    print(f'wrote {out / "compare.json"}, {out / "compare.md"}, ' + ', '.join(str(p) for p in pngs))
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .analysis.analyze import export_csv
+    bag = Path(args.bag)
+    out = Path(args.out) if args.out else Path('results') / f'{bag.stem if bag.is_file() else bag.name}.csv'
+    print(f'wrote {export_csv(bag, out)}')
+    return 0
+
+
+def cmd_repair(args: argparse.Namespace) -> int:
+    from .bag.repair import repair_bag
+    r = repair_bag(Path(args.bag))
+    print(f'{r.bag_dir}: rebuilt with {r.messages} messages'
+          + (f' (the damaged file ended: {r.stopped_at})' if r.stopped_at else ''))
+    for topic, n in sorted(r.per_topic.items()):
+        print(f'  {topic}: {n}')
+    print(f'  the damaged original is kept as {r.bag_dir}/*.mcap.orig')
+    return 0
+
+
+def _sets(items: list[str]) -> dict[str, dict]:
+    """--set node.param=value (YAML value) -> {node: {param: value}}."""
+    import yaml
+    out: dict[str, dict] = {}
+    for item in items:
+        key, sep, value = item.partition('=')
+        node, dot, name = key.partition('.')
+        if not sep or not dot or node not in ('friction_compensator', 'controller'):
+            raise ConfigError(f'--set {item!r}: expected friction_compensator.NAME=VALUE or controller.NAME=VALUE')
+        out.setdefault(node, {})[name] = yaml.safe_load(value)
+    return out
+
+
+def cmd_redrive(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .analysis.recording import read_recording
+    from .redrive import redrive
+    bag = Path(args.bag)
+    name = args.name or f'{bag.name}_redrive'
+    out = Path(args.bag_dir) / name
+    code, messages = redrive(bag, out, Path(args.log_dir) / name, _sets(args.set), overwrite=args.overwrite)
+    for m in messages:
+        print(f'  error: {m}', file=sys.stderr)
+    if code != 0:
+        return code
+    old, new = read_recording(bag)['/torque_command'], read_recording(out)['/torque_command']
+    n = min(len(old.t), len(new.t))
+    diff = np.abs(old.columns['t2_command'][:n] - new.columns['t2_command'][:n])
+    print(f'{out}: {n} torque commands re-computed from the recorded joint_states of {bag}')
+    print(f'  largest change of the torque command: {diff.max():.6g} N m (mean {diff.mean():.6g} N m)')
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Run the paper's experiments through the four-process twin, record, analyse, write the report."""
+    from .analysis.recording import read_recording
+    from .analysis.report import PAPER_RUNS, write_report
+    from .launcher import run_scenario
+    out = Path(args.out)
+    recs, wall = {}, {}
+    params = Path(args.params) if args.params else default_params_file()
+    for name in PAPER_RUNS:
+        scenario = load_scenario(scenario_path(name))
+        records = resolve(params, scenario)
+        bag = Path(args.bag_dir) / name
+        print(f'{name}: four processes, recording to {bag}/')
+        result = run_scenario(scenario, records, Path(args.log_dir) / name, namespace=args.namespace,
+                              bag_dir=bag, overwrite=True)
+        for m in result.messages:
+            print(f'  error: {m}', file=sys.stderr)
+        if result.exit_code != 0:
+            return result.exit_code
+        recs[name] = read_recording(bag)
+        wall[name] = result.wall_s
+    base = twin_config(resolve(params, load_scenario(scenario_path(PAPER_RUNS[2]))))
+    report = write_report(recs, out, base, wall)
+    print(f'wrote {report} (figures beside it)')
+    return 0
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    from .benchmark import main as bench_main
+    return bench_main(quick=args.quick)

@@ -1,0 +1,78 @@
+"""The launcher's monitor: an rclpy node in the launcher's process that collects joint_states, for
+progress, the summary and joint_states.csv."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import dds
+from .core.wiring import TWIN
+
+
+class Monitor:
+    """An rclpy node in this process that collects joint_states."""
+
+    def __init__(self, namespace: str, period_ns: int) -> None:
+        import rclpy
+        from sensor_msgs.msg import JointState
+
+        from .interface.topics import decode
+        from .nodes import qos
+        from .nodes.runtime import make_executor
+        from .nodes.stepping import step_of
+        from .wire import WireError
+        topic = TWIN.carrier('omega1')
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        dds.configure()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('launcher_monitor', namespace=namespace, context=self.context)
+        self.rows: dict[int, tuple[float, ...]] = {}
+        self.arrivals: list[tuple[float, int]] = []   # (monotonic receive time, step)
+        self.newest = -1
+
+        def on_joint_states(data: bytes) -> None:
+            try:
+                fields = decode(topic, data)
+            except WireError:
+                return
+            k = step_of(fields[0], fields[1], period_ns)
+            self.rows[k] = (k, *fields[2:])
+            self.arrivals.append((time.monotonic(), k))
+            self.newest = max(self.newest, k)
+
+        self.node.create_subscription(JointState, topic.name, on_joint_states, qos.OBSERVER, raw=True)
+        self.executor = make_executor(self.context)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            self.executor.spin_once(timeout_sec=min(left, 0.05))
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+    def samples(self) -> np.ndarray:
+        if not self.rows:
+            return np.zeros((0, 7))
+        return np.array([self.rows[k] for k in sorted(self.rows)], dtype=float)
+
+
+def steady_span(arrivals: list[tuple[float, int]], skip_s: float = 0.5) -> tuple[float, int]:
+    """(wall seconds, steps) between the first sample that arrived ``skip_s`` after the first one
+    (past any burst of history a late subscriber is sent) and the newest sample."""
+    if len(arrivals) < 2:
+        return 0.0, 0
+    t_first = arrivals[0][0]
+    start = next(((t, k) for t, k in arrivals if t - t_first >= skip_s), arrivals[0])
+    end = max(arrivals, key=lambda a: a[1])
+    if end[0] - start[0] < skip_s:   # a short run: use all of it
+        start = arrivals[0]
+    return end[0] - start[0], end[1] - start[1]

@@ -1,0 +1,78 @@
+"""Re-drive: a recorded run's joint_states fed into live devices (lockstep), their answers recorded."""
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .bag.writer import prepare_bag_dir_check
+from .core.config import ros_parameter_file, with_timing
+from .core.params import TimingParams
+from .core.wiring import TWIN
+from .launcher import node_command
+from .supervisor import Supervisor
+
+
+def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, Any]] | None = None,
+            namespace: str = 'drill', overwrite: bool = False, timeout_s: float = 300.0) -> tuple[int, list[str]]:
+    """Feed a recorded run's joint_states into a live friction_compensator and controller (lockstep)
+    and record what they answer into ``out_bag``. The two nodes start from the parameters recorded in
+    the bag, changed by ``sets`` ({node: {parameter: value}}). Returns (exit code, messages)."""
+    from .bag.reader import BagError, open_bag
+    from .core.config import records_for
+    prepare_bag_dir_check(out_bag, overwrite)
+    recorded = open_bag(bag)
+    js = recorded.find('/joint_states')
+    if js is None:
+        raise BagError(f'{bag}: no */joint_states to re-drive with')
+    snapshot = _parameter_snapshot(bag)
+    records = {}
+    nodes = redriven_devices()
+    for node in nodes:
+        values = dict(snapshot.get(f'{js.name.rsplit("/", 1)[0]}/{node}', {}))
+        values.update((sets or {}).get(node, {}))
+        values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items()}
+        records[node] = records_for(node, values, origin=f'{bag}: ')
+    timing = records[nodes[0]][TimingParams]
+    steps = js.count - 1
+    records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt, observers=1)
+    timing = records[nodes[0]][TimingParams]
+    source_topic = TWIN.published_by(TWIN.clock_source)[0]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    params_file = run_dir / 'parameters.yaml'
+    params = ros_parameter_file(records, namespace)
+    clock = '/clock' in recorded.topics
+    params[f'/{namespace}/recorder'] = {'ros__parameters': {
+        **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
+        'complete_topics': ','.join([source_topic.name, *(t.name for n in nodes for t in TWIN.published_by(n))]
+                                    + (['/clock'] if clock else [])),
+        'parameter_nodes': ','.join(nodes)}}
+    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
+    readers = sum(n in nodes for n in TWIN.subscribers(source_topic)) + 1   # + the recorder
+    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + (['/clock:1'] if clock else [])
+    commands = [(n, node_command(n, params_file, namespace)) for n in (*nodes, 'recorder')]
+    commands.append(('replay', node_command('replay', params_file, namespace)[:1]
+                     + [str(bag), '--redrive', '--wait-for', *waits]))
+    supervisor = Supervisor(run_dir, commands, observers=('recorder',), timeout_s=timeout_s)
+    return supervisor.run(), supervisor.messages
+
+
+def redriven_devices() -> tuple[str, ...]:
+    """The devices a re-drive runs: those fed by the clock source (the plant) that do not feed it back
+    directly (the drive does): the compensator and the controller."""
+    source = TWIN.clock_source
+    feeds_source = {t.publisher for t in TWIN.subscribed_by(source)}
+    fed = {n for t in TWIN.published_by(source) for n in TWIN.subscribers(t)}
+    return tuple(n for n in TWIN.names if n in fed and n not in feeds_source and n != source)
+
+
+def _parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
+    meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
+    try:
+        info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
+        text = (info.get('custom_data') or {}).get('drill_twin.parameters', '')
+        return {n: v.get('ros__parameters', {}) for n, v in (yaml.safe_load(text) or {}).items()}
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return {}
