@@ -17,12 +17,13 @@ class Monitor:
         import rclpy
         from sensor_msgs.msg import JointState
 
-        from .interface.topics import decode
+        from .interface.topics import Decoder
         from .nodes import qos
         from .nodes.runtime import make_executor
         from .nodes.stepping import step_of
         from .wire import WireError
         topic = TWIN.carrier('omega1')
+        decode = Decoder(topic)
         self.rclpy = rclpy
         self.context = rclpy.Context()
         dds.configure()
@@ -34,7 +35,7 @@ class Monitor:
 
         def on_joint_states(data: bytes) -> None:
             try:
-                fields = decode(topic, data)
+                fields = decode(data)
             except WireError:
                 return
             k = step_of(fields[0], fields[1], period_ns)

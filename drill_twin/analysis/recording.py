@@ -8,7 +8,7 @@ import numpy as np
 
 from ..bag.reader import Bag, BagError, open_bag
 from ..core.wiring import Topic
-from ..interface.topics import JOINT_STATE, decode, series as wiring_series
+from ..interface.topics import JOINT_STATE, Decoder, series as wiring_series
 from ..wire import WireError
 
 # topic-name suffix -> the wiring topic (its signals are the series' columns after t)
@@ -65,9 +65,10 @@ def read_recording(path: str | Path) -> Recording:
     if js is None:
         raise BagError(f"{bag.path}: no twin topics (no */joint_states among {sorted(bag.topics) or 'no topics'})")
     rows: dict[str, list[tuple]] = {name: [] for name in wanted}
+    decoders = {name: Decoder(spec) for name, spec in wanted.items()}
     for topic, _log_time, data in bag.raw_messages(set(wanted)):
         try:
-            rows[topic].append(decode(wanted[topic], data))
+            rows[topic].append(decoders[topic](data))
         except WireError as exc:
             raise BagError(f'{bag.path}: a message on {topic} does not decode: {exc}') from None
     series = {}

@@ -20,6 +20,7 @@ device feeds which.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
@@ -74,6 +75,13 @@ class Device:
         return DeviceState(self, records, dt)
 
 
+def reference(device: Device) -> str | None:
+    """``module:ATTRIBUTE`` under which ``device`` is defined (beside its update function), if any."""
+    module = sys.modules.get(getattr(device.update, '__module__', ''))
+    name = next((k for k, v in vars(module).items() if v is device), None) if module is not None else None
+    return f'{module.__name__}:{name}' if name is not None else None
+
+
 class NonFiniteStateError(RuntimeError):
     """A device's state became NaN or infinite (or its integrator gave up)."""
 
@@ -85,7 +93,10 @@ class DeviceState:
     """
 
     def __init__(self, device: Device, records: Records, dt: float) -> None:
+        from .schedule import compiled_step
         self.device = device
+        ref = reference(device)
+        self._step = compiled_step(ref, device.finite_state) if ref is not None else None
         self.dt = dt
         self.records = dict(records)
         self.p = device.pack(self.records, dt)
@@ -111,13 +122,19 @@ class DeviceState:
     def step(self, t: float, inputs: Any) -> np.ndarray:
         """Advance with ``inputs`` (one per input signal) sampled at ``t`` [s]; returns the outputs."""
         u = self.u
-        u[:] = inputs
-        self.device.update(t, self.x, u, self.p)
-        if self.device.finite_state and not np.isfinite(self.x).all():
+        for i, v in enumerate(inputs):
+            u[i] = v
+        if self._step is not None:
+            ok = self._step(t, self.x, u, self.p, self.y)
+        else:
+            self.device.update(t, self.x, u, self.p)
+            ok = not self.device.finite_state or bool(np.isfinite(self.x).all())
+            if ok:
+                self.device.output(self.x, self.p, self.y)
+        if not ok:
             raise NonFiniteStateError(
                 f'{self.device.name}: state {dict(zip(self.device.state, self.x.tolist()))} is not finite '
                 f'after inputs {dict(zip(self.device.inputs, u.tolist()))}')
-        self.device.output(self.x, self.p, self.y)
         return self.y
 
     def value(self, name: str) -> float:

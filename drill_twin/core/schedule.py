@@ -31,15 +31,13 @@ _BY_WIRING: dict[int, tuple[Wiring, Callable[..., int]]] = {}   # id -> (wiring 
 
 
 def loop_source(wiring: Wiring) -> str:
-    """Python source of the loop for ``wiring`` (see the module docstring)."""
+    """Python source of the loop for ``wiring`` (see the module docstring). Each device has output
+    arrays of its own for steps k (``y``) and k-1 (``q``), so that no array is sliced in the loop."""
     names = wiring.names
-    signals = wiring.signals
-    index = {s: i for i, s in enumerate(signals)}
-    span, start = {}, 0
-    for n in names:
-        count = len(wiring.devices[n].outputs)
-        span[n] = f'{start}:{start + count}'
-        start += count
+    where = {}   # signal -> (device index, output index)
+    for i, n in enumerate(names):
+        for j, s in enumerate(wiring.devices[n].output_names):
+            where[s] = (i, j)
     xs = ', '.join(f'x{i}' for i in range(len(names)))
     ps = ', '.join(f'p{i}' for i in range(len(names)))
     head = ['import math', 'import importlib', 'import numpy as np', '']
@@ -47,43 +45,45 @@ def loop_source(wiring: Wiring) -> str:
         module, attr = e.device.split(':')
         head.append(f'_d{i} = getattr(importlib.import_module({module!r}), {attr!r})   # {e.name}')
         head.append(f'update{i}, output{i} = _d{i}.update, _d{i}.output')
-    body = [f'def loop(out, {xs}, {ps}, period_ns):',
-            f'    y = np.zeros({len(signals)})',
-            f'    yp = np.zeros({len(signals)})']
+    body = [f'def loop(out, {xs}, {ps}, period_ns):']
     for i, n in enumerate(names):
-        body.append(f'    u{i} = np.zeros({max(1, len(wiring.devices[n].inputs))})')
-    body += [f'    output{i}(x{i}, p{i}, y[{span[n]}])' for i, n in enumerate(names)]
-    body += ['    n = out.shape[0]',
-             '    out[0, 0] = 0 * period_ns * 1e-9',
-             f'    for j in range({len(signals)}):',
-             '        out[0, 1 + j] = y[j]',
-             '    for k in range(1, n):',
-             '        t = (k - 1) * period_ns * 1e-9',
-             f'        for j in range({len(signals)}):',
-             '            yp[j] = y[j]']
+        d = wiring.devices[n]
+        body += [f'    y{i} = np.zeros({len(d.outputs)})', f'    q{i} = np.zeros({len(d.outputs)})',
+                 f'    u{i} = np.zeros({max(1, len(d.inputs))})', f'    output{i}(x{i}, p{i}, y{i})']
+
+    def row(k: str, indent: str) -> list[str]:
+        lines, col = [f'{indent}out[{k}, 0] = {k} * period_ns * 1e-9'], 1
+        for i, n in enumerate(names):
+            for j in range(len(wiring.devices[n].outputs)):
+                lines.append(f'{indent}out[{k}, {col}] = y{i}[{j}]')
+                col += 1
+        return lines
+
+    body += ['    n = out.shape[0]', *row('0', '    '), '    for k in range(1, n):',
+             '        t = (k - 1) * period_ns * 1e-9']
+    for i, n in enumerate(names):
+        body += [f'        for j in range({len(wiring.devices[n].outputs)}):', f'            q{i}[j] = y{i}[j]']
     for i, n in enumerate(names):
         for j, source in enumerate(wiring.sources(n)):
-            body.append(f'        u{i}[{j}] = yp[{index[source]}]')
+            a, b = where[source]
+            body.append(f'        u{i}[{j}] = q{a}[{b}]')
         body.append(f'        update{i}(t, x{i}, u{i}, p{i})')
         if wiring.devices[n].finite_state:
             body += [f'        for j in range(x{i}.shape[0]):',
                      f'            if not math.isfinite(x{i}[j]):',
                      '                return k - 1']
-    body += [f'        output{i}(x{i}, p{i}, y[{span[n]}])' for i, n in enumerate(names)]
-    body += ['        out[k, 0] = k * period_ns * 1e-9',
-             f'        for j in range({len(signals)}):',
-             '            out[k, 1 + j] = y[j]',
-             '    return n - 1']
+    body += [f'        output{i}(x{i}, p{i}, y{i})' for i in range(len(names))]
+    body += [*row('k', '        '), '    return n - 1']
     return '\n'.join(head + ['', ''] + body) + '\n'
 
 
-def _fingerprint(wiring: Wiring, source: str) -> str:
+def _fingerprint(device_refs: list[str], source: str) -> str:
     """Hash of the loop's source and of every module its kernels come from (numba's cache does not
     see changes in called functions of other files, so they name the cache file instead)."""
     h = hashlib.sha256(source.encode())
     files = {Path(__file__).parent / f for f in os.listdir(Path(__file__).parent) if f.endswith('.py')}
-    for e in wiring.entries:
-        files.add(Path(inspect.getsourcefile(importlib.import_module(e.device.split(':')[0]))))
+    for ref in device_refs:
+        files.add(Path(inspect.getsourcefile(importlib.import_module(ref.split(':')[0]))))
     for f in sorted(files):
         h.update(f.read_bytes())
     return h.hexdigest()[:20]
@@ -106,24 +106,46 @@ def compiled_loop(wiring: Wiring) -> Callable[..., int]:
     if known is not None and known[0] is wiring:
         return known[1]
     source = loop_source(wiring)
-    key = _fingerprint(wiring, source)
+    fn = _compiled(source, _fingerprint([e.device for e in wiring.entries], source), 'loop')
+    _BY_WIRING[id(wiring)] = (wiring, fn)
+    return fn
+
+
+def step_source(device_ref: str, finite_state: bool) -> str:
+    """Source of ``step(t, x, u, p, y) -> ok``: one node step of the device ``module:ATTRIBUTE`` in one
+    compiled call (update, the finiteness check of the state, output)."""
+    module, attr = device_ref.split(':')
+    check = ['    for j in range(x.shape[0]):', '        if not math.isfinite(x[j]):', '            return False'] \
+        if finite_state else []
+    return '\n'.join(['import math', 'import importlib', '',
+                      f'_d = getattr(importlib.import_module({module!r}), {attr!r})',
+                      'update, output = _d.update, _d.output', '', '',
+                      'def step(t, x, u, p, y):', '    update(t, x, u, p)', *check,
+                      '    output(x, p, y)', '    return True']) + '\n'
+
+
+def compiled_step(device_ref: str, finite_state: bool) -> Callable[..., bool]:
+    """The compiled :func:`step_source` function of a device (cached like the loop)."""
+    source = step_source(device_ref, finite_state)
+    return _compiled(source, _fingerprint([device_ref], source), 'step')
+
+
+def _compiled(source: str, key: str, name: str) -> Callable[..., Any]:
     if key in _LOOPS:
-        _BY_WIRING[id(wiring)] = (wiring, _LOOPS[key])
         return _LOOPS[key]
-    name = f'drill_twin_loop_{key}'
-    path = _cache_dir() / f'{name}.py'
+    module_name = f'drill_twin_{name}_{key}'
+    path = _cache_dir() / f'{module_name}.py'
     if not path.exists() or path.read_text() != source:
         tmp = path.with_suffix(f'.{os.getpid()}.tmp')
         tmp.write_text(source)
         os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(name, path)
+    spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
+    sys.modules[module_name] = module
     spec.loader.exec_module(module)
-    fn: Any = module.loop
+    fn: Any = getattr(module, name)
     if JIT_ENABLED:
         from numba import njit
         fn = njit(cache=True, nogil=True)(fn)
     _LOOPS[key] = fn
-    _BY_WIRING[id(wiring)] = (wiring, fn)
     return fn

@@ -7,7 +7,6 @@ path (fixed offsets), any other publisher's message (other joint order, extra jo
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 
 from ..core.wiring import TWIN, Topic, Wiring
@@ -27,48 +26,37 @@ def layout(topic: Topic) -> JointStateLayout:
     return JointStateLayout(list(topic.joints), topic.counts)
 
 
+class Decoder:
+    """Decodes ``topic``'s messages into (sec, nanosec, *values of ``signals``) (default: all of the
+    topic's, in message order); raises WireError when the bytes are no JointState or lack a signal."""
+
+    def __init__(self, topic: Topic, signals: tuple[str, ...] | None = None) -> None:
+        self.topic = topic
+        self.signals = topic.signals if signals is None else tuple(signals)
+        self.layout = layout(topic)
+        self.index = [2 + topic.signals.index(s) for s in self.signals]
+        self.everything = self.signals == topic.signals
+
+    def __call__(self, data: bytes) -> tuple:
+        fast = self.layout.decode(data)
+        if fast is not None:
+            return fast if self.everything else (fast[0], fast[1], *[fast[i] for i in self.index])
+        msg = decode_joint_state(data)
+        values = []
+        for s in self.signals:
+            field, joint = self.topic.slot(s)
+            carried = getattr(msg, field)
+            try:
+                values.append(carried[msg.name.index(joint)])
+            except (ValueError, IndexError):
+                raise WireError(f'no {field} for joint {joint!r} (joints {list(msg.name)}, '
+                                f'{len(carried)} {field} values)') from None
+        return (msg.sec, msg.nanosec, *values)
+
+
 def decode(topic: Topic, data: bytes, signals: tuple[str, ...] | None = None) -> tuple:
-    """(sec, nanosec, *values of ``signals``) (default: all of the topic's, in message order);
-    raises WireError when the bytes are no JointState or lack one of the signals."""
-    signals = topic.signals if signals is None else signals
-    fast = layout(topic).decode(data)
-    if fast is not None:
-        if signals == topic.signals:
-            return fast
-        return (fast[0], fast[1], *(fast[2 + topic.signals.index(s)] for s in signals))
-    msg = decode_joint_state(data)
-    values = []
-    for s in signals:
-        field, joint = topic.slot(s)
-        carried = getattr(msg, field)
-        try:
-            values.append(carried[msg.name.index(joint)])
-        except (ValueError, IndexError):
-            raise WireError(f'no {field} for joint {joint!r} (joints {list(msg.name)}, '
-                            f'{len(carried)} {field} values)') from None
-    return (msg.sec, msg.nanosec, *values)
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One input of a device: ``signal`` as carried by ``topic``."""
-
-    topic: Topic
-    signal: str
-
-    @property
-    def index(self) -> int:
-        """Position of the value in a decoded fast-path tuple (after sec, nanosec)."""
-        return 2 + self.topic.signals.index(self.signal)
-
-    def read(self, data: bytes) -> tuple[int, int, float]:
-        """(sec, nanosec, value); raises WireError if the message does not carry it."""
-        return decode(self.topic, data, (self.signal,))
-
-
-def readings(wiring: Wiring, device: str) -> tuple[Reading, ...]:
-    """The readings of ``device``'s inputs, in its inputs order."""
-    return tuple(Reading(wiring.carrier(s), s) for s in wiring.sources(device))
+    """One message of ``topic`` through a :class:`Decoder`."""
+    return Decoder(topic, signals)(data)
 
 
 def recorded_topics(wiring: Wiring = TWIN) -> dict[str, tuple[str, bool]]:

@@ -24,7 +24,7 @@ from std_msgs.msg import UInt64
 from ..core.params import TimingParams
 from ..core.twin import warm_up
 from ..core.wiring import Topic
-from ..interface.topics import INPUT_MISSES, decode, layout
+from ..interface.topics import INPUT_MISSES, Decoder, layout
 from ..wire import WireError
 from . import qos
 from .bus import IntraProcessBus, OutsideListeners
@@ -90,6 +90,7 @@ class TwinNode(RealtimeStepping, Node):
         port = Input(topic=self.resolve_topic_name(topic.name), signals=signals, by_step={})
         period = self.period_ns
         index = [2 + topic.signals.index(s) for s in signals]
+        decoder = Decoder(topic, signals)
 
         def on_sample(sec: int, nanosec: int, values: tuple) -> None:
             k = step_of(sec, nanosec, period)
@@ -102,14 +103,14 @@ class TwinNode(RealtimeStepping, Node):
 
         def on_message(data: bytes) -> None:
             try:
-                fields = decode(topic, data, signals)
+                fields = decoder(data)
             except WireError as exc:
                 self.get_logger().warning(f'{port.topic}: message ignored: {exc}', throttle_duration_sec=5.0)
                 return
             on_sample(fields[0], fields[1], fields[2:])
 
         def on_local(fields: tuple) -> None:   # composed: the publisher's own numbers, no decoding
-            on_sample(fields[0], fields[1], tuple(fields[i] for i in index))
+            on_sample(fields[0], fields[1], tuple([fields[i] for i in index]))
 
         if self.bus is not None:
             self.bus.subscribe(port.topic, on_local)
