@@ -30,7 +30,8 @@ def parameter_table() -> str:
 def _signal(wiring: Wiring, name: str) -> str:
     device = next(d for d in wiring.devices.values() if name in d.output_names)
     s = device.outputs[device.output_names.index(name)]
-    return f'`{name}` {s.description} [{s.unit}]'
+    bound = f', bound ±{s.bound:g}' if s.bound != float('inf') else ''
+    return f'`{name}` {s.description} [{s.unit}{bound}]'
 
 
 def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
@@ -54,7 +55,18 @@ def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
     return '\n'.join(lines)
 
 
-if __name__ == '__main__':
-    print(parameter_table())
-    print()
-    print(interface_table())
+def update_readme(path: str = 'README.md') -> None:
+    """Replace both tables in the README (each runs from its header row to the next blank line)."""
+    text = open(path).read()
+    for table in (parameter_table(), interface_table()):
+        start = text.index(table.splitlines()[0])
+        text = text[:start] + table + text[text.index('\n\n', start):]
+    open(path, 'w').write(text)
+
+
+if __name__ == '__main__':   # python -m drill_twin.docs [--write]: print the tables, or write them into README.md
+    import sys
+    if sys.argv[1:] == ['--write']:
+        update_readme()
+    else:
+        print(parameter_table(), interface_table(), sep='\n\n')

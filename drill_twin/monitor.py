@@ -20,7 +20,7 @@ class Monitor:
         from .interface.topics import Decoder
         from .nodes import qos
         from .nodes.runtime import make_executor
-        from .nodes.stepping import step_of
+        from .interface.door import step_of
         from .wire import WireError
         topic = TWIN.carrier('omega1')
         decode = Decoder(topic)

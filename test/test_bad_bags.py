@@ -9,7 +9,7 @@ import pytest
 
 from conftest import BIN
 from drill_twin.bag.writer import BagWriter
-from test_bag import QOS, synthetic_bag
+from test_bag import JOINT_STATES, QOS, synthetic_bag
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
@@ -58,7 +58,11 @@ def test_truncated_mid_chunk(bag):
 def test_bad_crc(bag):
     mcap = bag / 'good_0.mcap'
     data = bytearray(mcap.read_bytes())
-    data[len(data) // 3] ^= 0xFF              # inside a chunk's records
+    k = 6666                                   # inside a chunk's records: in the bytes of one message
+    sec, nsec = divmod(k * 10_000_000, 1_000_000_000)
+    at = data.find(JOINT_STATES.encode(sec, nsec, [float(k), 0.0, 1.0, 2.0, 3.0, 4.0]))
+    assert at > 0
+    data[at + 40] ^= 0xFF
     mcap.write_bytes(bytes(data))
     assert_one_line_error(cli('analyze', str(bag)), mcap, 'corrupted')
 

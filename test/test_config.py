@@ -80,10 +80,10 @@ def test_missing_file_is_named(tmp_path):
 def test_readme_parameter_table_is_current():
     from drill_twin.docs import parameter_table
     assert parameter_table() in (ROOT / 'README.md').read_text(), \
-        'README parameter table is stale: python -m drill_twin.docs'
+        'README parameter table is stale: python -m drill_twin.docs --write'
 
 
 def test_readme_interface_table_is_current():
     from drill_twin.docs import interface_table
     assert interface_table() in (ROOT / 'README.md').read_text(), \
-        'README interface table is stale: python -m drill_twin.docs'
+        'README interface table is stale: python -m drill_twin.docs --write'

@@ -11,9 +11,24 @@ from pathlib import Path
 
 import yaml
 from mcap.reader import NonSeekingReader
+from mcap.records import Metadata
+from mcap.stream_reader import StreamReader
 
 from .reader import READ_ERRORS, BagError
-from .writer import BagWriter
+from .writer import PARAMETERS_KEY, BagWriter
+
+
+def _custom_data(path: Path) -> dict[str, str]:
+    """The parameter snapshot the recorder wrote into the MCAP file as soon as it had it."""
+    found: dict[str, str] = {}
+    try:
+        with open(path, 'rb') as stream:
+            for record in StreamReader(stream, skip_magic=False).records:
+                if isinstance(record, Metadata) and record.name == PARAMETERS_KEY:
+                    found[PARAMETERS_KEY] = record.metadata.get('yaml', '')
+    except READ_ERRORS:
+        pass
+    return found
 
 
 @dataclass(frozen=True)
@@ -55,7 +70,9 @@ def repair_bag(path: str | Path) -> RepairResult:
                     count += 1
             except READ_ERRORS as exc:
                 stopped = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        contents = writer.close()
+        if count == 0 and stopped:
+            raise BagError(f'{original}: nothing to recover, not a readable MCAP file ({stopped})')
+        contents = writer.close(_custom_data(backup))
     except BaseException:
         staging.unlink(missing_ok=True)
         backup.rename(original)

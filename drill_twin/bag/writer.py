@@ -3,14 +3,17 @@
 The MCAP file has the ``ros2`` profile, one ros2msg schema per type, one cdr channel per topic
 (metadata ``offered_qos_profiles`` and ``topic_type_hash``), chunks of 768 KiB without
 compression, all indexes, a Statistics record and a ``rosbag2`` metadata record: rosbag2's
-defaults. The stream is flushed after every message, so each finished chunk reaches the OS at
-once: a recorder killed with SIGKILL leaves a file readable up to its last complete chunk.
+defaults. A chunk is also closed and handed to the OS every FLUSH_WALL_S of wall time and every
+second of log time, so a recorder killed with SIGKILL loses at most that (the cost: more, smaller
+chunks, each with its index; about 2 % more file at 100 Hz).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import time
 
 import yaml
 from mcap.writer import CompressionType, Writer
@@ -19,6 +22,9 @@ from .. import __version__
 from .schema import message_definition
 
 CHUNK_SIZE = 768 * 1024
+FLUSH_WALL_S = 0.5       # a chunk is closed and written at least this often (wall time) ...
+FLUSH_LOG_NS = 1_000_000_000   # ... and every second of log time: a SIGKILL loses at most that
+PARAMETERS_KEY = 'drill_twin.parameters'   # custom_data / MCAP metadata: the nodes' parameters of the run
 
 
 class BagExistsError(FileExistsError):
@@ -129,6 +135,7 @@ class BagWriter:
         self.topics: dict[int, TopicInfo] = {}
         self.file = FileInfo(self.path.name)
         self.closed = False
+        self._flushed_wall, self._flushed_log = time.monotonic(), 0
 
     def add_topic(self, name: str, type_name: str, qos_profiles: list[dict[str, Any]]) -> int:
         definition = message_definition(type_name)
@@ -141,7 +148,12 @@ class BagWriter:
 
     def write(self, channel: int, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
         self._mcap.add_message(channel, log_time=log_time_ns, data=data, publish_time=publish_time_ns, sequence=0)
-        self._stream.flush()   # a finished chunk goes to the OS at once (nothing else is buffered here)
+        now = time.monotonic()
+        if now - self._flushed_wall >= FLUSH_WALL_S or log_time_ns - self._flushed_log >= FLUSH_LOG_NS:
+            self._mcap.flush()   # close the chunk and hand it to the OS: it survives a SIGKILL
+            self._flushed_wall, self._flushed_log = now, log_time_ns
+        else:
+            self._stream.flush()
         f = self.file
         if f.count == 0 or log_time_ns < f.start_ns:
             f.start_ns = log_time_ns
@@ -149,6 +161,11 @@ class BagWriter:
             f.end_ns = log_time_ns
         f.count += 1
         self.topics[channel].count += 1
+
+    def add_metadata(self, name: str, text: str) -> None:
+        """An MCAP metadata record ``name`` = {'yaml': text}, written now (repair reads it back)."""
+        self._mcap.add_metadata(name, {'yaml': text})
+        self._mcap.flush()
 
     def close(self, custom_data: dict[str, str] | None = None) -> BagContents:
         """Finish the MCAP file (summary, statistics, rosbag2 record) and write metadata.yaml."""

@@ -7,6 +7,7 @@ import numpy as np
 from .device import Device, Records, Signal
 from .friction import FrictionParams, friction_vector, t_lob
 from .jit import device_kernel
+from .plant import TORQUE_BOUND
 
 # x = (T_lob_hat,), u = (Omega1,), p = (T_d, alpha1, alpha2, alpha3) of the model
 
@@ -33,6 +34,6 @@ FRICTION_COMPENSATOR = Device(
     name='friction_compensator', description='model-based friction estimate T_lob_hat = T_lob(Omega1)',
     records=(FrictionParams,),
     inputs=('omega1',),
-    outputs=(Signal('t_lob_hat', 'N m', 'estimated torque on bit'),),
+    outputs=(Signal('t_lob_hat', 'N m', 'estimated torque on bit', TORQUE_BOUND),),
     state=('t_lob_hat',),
     pack=pack, initial=initial, update=update, output=output)

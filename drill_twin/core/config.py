@@ -19,6 +19,7 @@ Both are checked completely (unknown keys, types, ranges) before anything starts
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -35,6 +36,7 @@ NODE_RECORDS: dict[str, tuple[type, ...]] = {
     name: (*device.records, *((StartGateParams,) if name == TWIN.clock_source else ()))
     for name, device in TWIN.devices.items()}
 NODES = tuple(NODE_RECORDS)
+NAME = re.compile(r'[A-Za-z0-9_.-]{1,100}')   # a scenario (run, bag) name: one path component
 
 
 class ConfigError(ValueError):
@@ -50,6 +52,8 @@ def _load_yaml(path: Path) -> Any:
         text = Path(path).read_text()
     except OSError as exc:
         raise ConfigError(f'{path}: cannot read ({exc.strerror})') from None
+    except UnicodeDecodeError:
+        raise ConfigError(f'{path}: not a text file (expected YAML)') from None
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -113,14 +117,15 @@ def load_scenario(path: Path) -> Scenario:
     if unknown:
         raise ConfigError(f"{where}unknown key(s) {', '.join(unknown)} (allowed: {', '.join(sorted(SCENARIO_KEYS))})")
     name = s.get('name', Path(path).stem)
-    if not isinstance(name, str) or not name or any(c in name for c in '/\\ '):
-        raise ConfigError(f'{where}name={name!r} must be a non-empty word without spaces or slashes')
+    if not isinstance(name, str) or not NAME.fullmatch(name) or set(name) == {'.'}:
+        raise ConfigError(f'{where}name={name!r} must be a file name: letters, digits, _ . - (not only dots), '
+                          'no path components')
     if 'duration_s' not in s:
         raise ConfigError(f'{where}duration_s is missing (simulated seconds, > 0)')
     duration = s['duration_s']
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
-            or duration <= 0:
-        raise ConfigError(f'{where}duration_s={duration!r} must be a number > 0 [s]')
+            or not 0 < duration <= 1e7:
+        raise ConfigError(f'{where}duration_s={duration!r} must be a number in (0, 1e7] [s]')
     common = {'duration_s': float(duration)}
     for key in ('clock_mode', 'rate_hz', 'step_timeout_s', 'startup_timeout_s'):
         if key in s:

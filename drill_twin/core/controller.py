@@ -14,6 +14,7 @@ import numpy as np
 
 from .device import Command, Device, Records, Signal
 from .jit import device_kernel, kernel
+from .plant import SPEED_BOUND, TORQUE_BOUND
 from .setpoint import SetpointParams, setpoint_at
 from .spec import PAPER, ParameterError, param
 
@@ -116,8 +117,8 @@ CONTROLLER = Device(
     name='controller', description='PI + friction compensation -> torque command (Eq. 3)',
     records=(ControllerParams, SetpointParams),
     inputs=('omega1', 't_lob_hat'),
-    outputs=(Signal('t2_command', 'N m', 'table torque T2 demanded'),
-             Signal('omega_ref', 'rad/s', 'speed setpoint Omega_ref used')),
+    outputs=(Signal('t2_command', 'N m', 'table torque T2 demanded', TORQUE_BOUND),
+             Signal('omega_ref', 'rad/s', 'speed setpoint Omega_ref used', SPEED_BOUND)),
     state=('integral', 't2_command', 'omega_ref'),
     pack=pack, initial=initial, update=update, output=output,
     commands=(Command('speed_setpoint', SetpointParams, 'setpoint_values', override_setpoint,

@@ -20,6 +20,7 @@ device feeds which.
 """
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
@@ -36,6 +37,7 @@ class Signal:
     name: str
     unit: str
     description: str
+    bound: float = math.inf   # |value| a reader accepts; larger values are clamped at its input door
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,8 @@ class Device:
     output: Callable[[np.ndarray, np.ndarray, np.ndarray], None]
     commands: tuple[Command, ...] = ()
     finite_state: bool = True                   # a non-finite state after update is a failure
+    # realtime, an input declared dead: (input name, value used last step, records, dt) -> value to use
+    fallback: Callable[[str, float, Records, float], float] | None = None
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -123,6 +127,9 @@ class DeviceState:
         """Advance with ``inputs`` (one per input signal) sampled at ``t`` [s]; returns the outputs."""
         u = self.u
         for i, v in enumerate(inputs):
+            if not math.isfinite(v):   # never into the state: the node's input door drops these first
+                raise NonFiniteStateError(f'{self.device.name}: input {self.device.inputs[i]}={v!r} refused '
+                                          '(not finite); the state is unchanged')
             u[i] = v
         if self._step is not None:
             ok = self._step(t, self.x, u, self.p, self.y)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .device import Device, Records, Signal
+from .plant import TORQUE_BOUND
 from .jit import device_kernel, kernel
 from .spec import ASSUMED, param
 
@@ -64,6 +65,9 @@ class DriveParams:
                               min=0.0, min_exclusive=True)
     current_loop_time_constant: float = param(0.005, 's', 'closed-loop time constant of the current regulator',
                                            ASSUMED, min=1e-5, max=1.0)
+    safe_torque_ramp: float = param(10000.0, 'N m/s', 'safe state: without a live torque command (realtime, '
+                                    'dead input) the command ramps to zero at this rate', 'chosen (a few seconds '
+                                    'from full torque, as a drive\'s safe torque off ramp)', min=0.0, min_exclusive=True)
     current_loop_rate_hz: float = param(2000.0, 'Hz', 'rate at which the current regulator updates the voltage',
                                      ASSUMED, min=1.0, max=1e6)
 
@@ -101,11 +105,19 @@ def output(x, p, y):
     y[2] = x[1]
 
 
+def safe_command(name: str, last: float, records: Records, dt: float) -> float:
+    """Dead torque command: ramp the last command to zero at safe_torque_ramp; other inputs are held."""
+    if name != 't2_command':
+        return last
+    step = records[DriveParams].safe_torque_ramp * dt
+    return last - min(step, max(-step, last))
+
+
 TOP_DRIVE = Device(
     name='top_drive', description='DC motor + current regulator: torque command -> delivered table torque',
     records=(DriveParams,),
     inputs=('t2_command', 'omega2'),
-    outputs=(Signal('t2_delivered', 'N m', 'table torque T2 delivered = K I'),
-             Signal('current', 'A', 'armature current I'), Signal('voltage', 'V', 'armature voltage V_m')),
+    outputs=(Signal('t2_delivered', 'N m', 'table torque T2 delivered = K I', TORQUE_BOUND),
+             Signal('current', 'A', 'armature current I', 1e5), Signal('voltage', 'V', 'armature voltage V_m', 1e5)),
     state=('current', 'voltage'),
-    pack=pack, initial=initial, update=update, output=output)
+    pack=pack, initial=initial, update=update, output=output, fallback=safe_command)

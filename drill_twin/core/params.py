@@ -40,7 +40,7 @@ class TimingParams:
     clock_mode: str = param('realtime', '-', "'lockstep': simulation time, every step once, as fast as possible; "
                          "'realtime': wall clock at rate_hz", 'issue 2', choices=CLOCK_MODES)
     duration_s: float = param(0.0, 's', 'simulated time after which the node stops (0: run until stopped)',
-                           'scenario', min=0.0)
+                           'scenario', min=0.0, max=1e7)
     step_timeout_s: float = param(5.0, 's', 'lockstep: longest wall-time wait for one step input',
                                'chosen', min=0.01, max=3600.0)
     startup_timeout_s: float = param(30.0, 's', 'lockstep: longest wall-time wait for the first inputs',
@@ -48,6 +48,10 @@ class TimingParams:
     observers: int = param(0, '-', 'hold step 0 until every output topic has this many subscribers beyond the '
                         "twin's own (a recorder: 1), so that observers see a run from its first sample",
                         'chosen', min=0, max=1000)
+    stamp_window_s: float = param(1.0, 's', "realtime: an input stamped further than this from the node's own "
+                                  'step is refused (and counted on /diagnostics)', 'chosen', min=0.0, max=3600.0)
+    dead_after_steps: int = param(5, '-', 'realtime: an input without a fresh sample for this many steps is dead '
+                                  '(reported; the top drive ramps its torque to zero)', 'chosen', min=1, max=100000)
     ack_timeout_s: float = param(30.0, 's', 'end of a run: longest wait for every reliable subscriber to acknowledge '
                               'every sample; past it the node reports the loss and exits 1', 'chosen',
                               min=0.0, max=3600.0)

@@ -129,6 +129,9 @@ class InitialState:
     omega2_0: float = param(0.0, 'rad/s', 'initial table speed Omega2', 'seed: rig at rest')
 
 
+SPEED_BOUND = 1000.0     # [rad/s] readers clamp speeds to this (~9500 rpm: no drillstring turns faster)
+TORQUE_BOUND = 1.0e6     # [N m] readers clamp torques to this (70x the drive's 14.4 kN m)
+
 # --- the device: x = (phi1, omega1, phi, omega2, h, t2_applied), u = (T2 delivered,)
 #     p = (dt, J1, J2, C1, C2, k, T_d, alpha1, alpha2, alpha3)
 
@@ -170,9 +173,10 @@ PLANT = Device(
     name='plant', description='the drillstring, Eqs. (1)-(2), integrated with DP5(4) inside each step',
     records=(DrillstringParams, FrictionParams, InitialState),
     inputs=('t2_delivered',),
-    outputs=(Signal('phi1', 'rad', 'bit angle'), Signal('phi2', 'rad', 'rotary table angle'),
-             Signal('omega1', 'rad/s', 'bit speed'), Signal('omega2', 'rad/s', 'rotary table speed'),
-             Signal('t2_applied', 'N m', 'table torque T2 applied over the step that ended here'),
-             Signal('t_lob', 'N m', 'torque on bit T_lob(Omega1) of the rock at this sample')),
+    outputs=(Signal('phi1', 'rad', 'bit angle', 1e12), Signal('phi2', 'rad', 'rotary table angle', 1e12),
+             Signal('omega1', 'rad/s', 'bit speed', SPEED_BOUND),
+             Signal('omega2', 'rad/s', 'rotary table speed', SPEED_BOUND),
+             Signal('t2_applied', 'N m', 'table torque T2 applied over the step that ended here', TORQUE_BOUND),
+             Signal('t_lob', 'N m', 'torque on bit T_lob(Omega1) of the rock at this sample', TORQUE_BOUND)),
     state=('phi1', 'omega1', 'phi', 'omega2', 'h', 't2_applied'),
     pack=pack, initial=initial, update=update, output=output)

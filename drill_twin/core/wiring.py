@@ -117,12 +117,16 @@ class Wiring:
         """Every device output, in table order: the columns of a monolithic trajectory."""
         return tuple(s for n in self.names for s in self.devices[n].output_names)
 
-    def unit(self, signal: str) -> str:
+    def signal(self, name: str) -> Any:
+        """The Signal (name, unit, meaning, bound) a device declares for output ``name``."""
         for d in self.devices.values():
             for s in d.outputs:
-                if s.name == signal:
-                    return s.unit
-        raise KeyError(signal)
+                if s.name == name:
+                    return s
+        raise KeyError(name)
+
+    def unit(self, signal: str) -> str:
+        return self.signal(signal).unit
 
     def check(self) -> 'Wiring':
         """Raise WiringError unless every input has exactly one source and every output one topic."""

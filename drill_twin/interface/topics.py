@@ -42,6 +42,10 @@ class Decoder:
         if fast is not None:
             return fast if self.everything else (fast[0], fast[1], *[fast[i] for i in self.index])
         msg = decode_joint_state(data)
+        for field in ('position', 'velocity', 'effort'):
+            if len(getattr(msg, field)) not in (0, len(msg.name)):
+                raise WireError(f'{len(getattr(msg, field))} {field} values for {len(msg.name)} joints '
+                                f'{list(msg.name)} (expected none or one per joint)')
         values = []
         for s in self.signals:
             field, joint = self.topic.slot(s)

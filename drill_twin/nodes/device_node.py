@@ -38,7 +38,7 @@ class DeviceNode(TwinNode):
         self.ports = []
         for topic in wiring.subscribed_by(name):
             signals = tuple(dict.fromkeys(s for s in sources if s in topic.signals))
-            port = self.add_input(topic, signals)
+            port = self.add_input(topic, signals, tuple(wiring.signal(s).bound for s in signals))
             self.ports.append(port)
             if topic.publisher == wiring.clock_source and self.clock_input is None:
                 self.clock_input = port   # realtime: output stamps follow the clock source's samples
@@ -90,12 +90,23 @@ class DeviceNode(TwinNode):
                     f'(joint_states_subscribers; {self.subscription_count(self.gate_topic)} matched)')
         return super().start_gate_waiting_for()
 
+    def device_inputs(self, inputs: list[Any]) -> list[float]:
+        """The device's input vector from one tuple per port; a dead port's inputs come from the
+        device's fallback (its safe state), applied to what was used the step before."""
+        u = [inputs[m][j] for m, j in self.picks]
+        fallback = self.device.fallback
+        if fallback is not None and not self.lockstep:
+            for i, (m, _j) in enumerate(self.picks):
+                if self.ports[m].dead:
+                    u[i] = fallback(self.device.inputs[i], float(self.state.u[i]), self.state.records, self.timing.dt)
+        return u
+
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
         if inputs is None:
             y = self.state.y
         else:
             try:
-                y = self.state.step((step - 1) * self.period_ns * 1e-9, [inputs[m][j] for m, j in self.picks])
+                y = self.state.step((step - 1) * self.period_ns * 1e-9, self.device_inputs(inputs))
             except NonFiniteStateError as exc:
                 raise NodeExit(EXIT_ERROR, f'step {step}: {exc}; stopping the run') from None
         values = y.tolist()

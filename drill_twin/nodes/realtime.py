@@ -62,9 +62,18 @@ class RealtimeStepping:
     def _realtime_tick(self) -> None:
         if self.finished or self.error is not None:
             return
+        dead_after = self.timing.dead_after_steps
         for p in self.inputs:
             if p.newest_step <= p.used_step:
                 p.misses += 1
+                p.stale += 1
+                if not p.dead and p.stale >= dead_after:
+                    p.dead = True
+                    self.get_logger().error(f'input {p.topic} is dead: no fresh sample for {p.stale} steps')
+            else:
+                if p.dead:
+                    self.get_logger().info(f'input {p.topic} is alive again')
+                p.stale, p.dead = 0, False
             p.used_step = p.newest_step
         if self.clock_input is not None and self.clock_input.newest_step >= 0:
             self.step = self.clock_input.newest_step + 1   # stamp with the plant's sample time
@@ -78,7 +87,8 @@ class RealtimeStepping:
         total = sum(p.misses for p in self.inputs)
         if total != self._reported_misses:
             self._misses_pub.publish(UInt64(data=total))
-            if total > 0 and self._reported_misses >= 0:
+            if total > 0 and self._reported_misses >= 0:   # the count is on ~/input_misses and /diagnostics
                 detail = ', '.join(f'{p.topic}: {p.misses}' for p in self.inputs if p.misses)
-                self.get_logger().warning(f'inputs held for lack of a fresh sample: {detail}')
+                self.get_logger().info(f'inputs held for lack of a fresh sample: {detail}',
+                                       throttle_duration_sec=30.0)
             self._reported_misses = total

@@ -18,7 +18,7 @@ import yaml
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 
-from ..bag.writer import BagExistsError, BagWriter
+from ..bag.writer import PARAMETERS_KEY, BagExistsError, BagWriter
 from ..core.config import NODES
 from ..core.params import ParameterError, TimingParams, param
 from ..interface.topics import CLOCK_TYPE, recorded_topics
@@ -26,7 +26,6 @@ from ..wire import JointStateLayout
 from . import qos
 from .params import ParameterBinding
 from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run
-from .stepping import step_of
 
 # topic (relative to the namespace) -> (type name, carries a step stamp): from the wiring
 TOPICS: dict[str, tuple[str, bool]] = recorded_topics()
@@ -59,7 +58,6 @@ class RecorderNode(Node):
         self.timing: TimingParams = recs[TimingParams]
         self.params: RecorderParams = recs[RecorderParams]
         self.lockstep = self.timing.clock_mode == 'lockstep'
-        self.writer = BagWriter(self.params.bag_dir, overwrite=self.params.overwrite)   # may raise BagExistsError
         self.channels: dict[str, int] = {}
         self.steps_seen: dict[str, set[int]] = {}   # stepped topic -> the steps received
         self.clock_ns = 0
@@ -74,6 +72,9 @@ class RecorderNode(Node):
                                  f"{', '.join(t for t, (_, s) in TOPICS.items() if s)})")
         self._stepped = [self.resolve_topic_name(rel) for rel in self._complete_on]
         self._parameter_nodes = [n.strip() for n in self.params.parameter_nodes.split(',') if n.strip()]
+        self.snapshot_written = False
+        # last: every parameter is valid, so a refused recorder leaves no file behind
+        self.writer = BagWriter(self.params.bag_dir, overwrite=self.params.overwrite)   # may raise BagExistsError
         for rel in TOPICS:
             if rel != GATE_TOPIC:
                 self._subscribe(rel)
@@ -114,15 +115,27 @@ class RecorderNode(Node):
             profiles = [qos.of(i.qos_profile).rosbag2() for i in self.get_publishers_info_by_topic(topic)] or \
                 [qos.of(qos.OBSERVER).rosbag2()]
             channel = self.channels[topic] = self.writer.add_topic(topic, type_name, profiles)
+        log_time = received
         if stepped:
             stamp = _stamp_ns(data)
-            if type_name == CLOCK_TYPE:
-                self.clock_ns = max(self.clock_ns, stamp)
-            self.steps_seen.setdefault(topic, set()).add(step_of(0, stamp, self.timing.period_ns))
-            log_time = stamp if self.lockstep else received
-        else:
-            log_time = self.clock_ns if self.lockstep else received
+            if self.expected(stamp):   # a step the twin publishes: counts toward completion
+                if type_name == CLOCK_TYPE:
+                    self.clock_ns = max(self.clock_ns, stamp)
+                self.steps_seen.setdefault(topic, set()).add(stamp // self.timing.period_ns)
+                if self.lockstep:
+                    log_time = stamp
+            elif self.lockstep:   # recorded as received, at the newest valid time: a stamp never breaks the bag
+                log_time = self.clock_ns
+        elif self.lockstep:
+            log_time = self.clock_ns
         self.writer.write(channel, bytes(data), log_time, received)
+
+    def expected(self, stamp_ns: int) -> bool:
+        """Is ``stamp_ns`` one of the run's step stamps (k * period exactly, 0 <= k <= N)?"""
+        period = self.timing.period_ns
+        if stamp_ns < 0 or stamp_ns % period:
+            return False
+        return self.timing.duration_s <= 0 or stamp_ns // period <= self.timing.steps
 
     # --- completion and parameters
 
@@ -154,10 +167,19 @@ class RecorderNode(Node):
                 self.parameters[name] = {n: _value(v) for n, v in zip(names, future.result().values)}
                 del self._param_requests[name]
 
+    def snapshot(self) -> str:
+        return yaml.safe_dump({n: {'ros__parameters': p} for n, p in sorted(self.parameters.items())},
+                              sort_keys=False)
+
+    def write_snapshot_early(self) -> None:
+        """Once every node's parameters are in: into the MCAP file now (a SIGKILL keeps them; repair
+        restores them), and into metadata.yaml at close."""
+        if not self.snapshot_written and all(f'{self.ns}/{n}' in self.parameters for n in self._parameter_nodes):
+            self.writer.add_metadata(PARAMETERS_KEY, self.snapshot())
+            self.snapshot_written = True
+
     def close(self) -> None:
-        snapshot = yaml.safe_dump({n: {'ros__parameters': p} for n, p in sorted(self.parameters.items())},
-                                  sort_keys=False)
-        contents = self.writer.close({'drill_twin.parameters': snapshot})
+        contents = self.writer.close({PARAMETERS_KEY: self.snapshot()})
         self.get_logger().info(f'bag {self.params.bag_dir}: {sum(t.count for t in contents.topics)} messages '
                                f'on {len(contents.topics)} topics, parameters of {len(self.parameters)} nodes')
 
@@ -182,6 +204,7 @@ def _record(rt: Runtime) -> int:
                 last_poll = now
                 node.request_parameters()
                 node.collect_parameters()
+                node.write_snapshot_early()
                 node.maybe_open_gate()
         end = time.monotonic() + 1.0   # parameters still on their way
         while node._param_requests and time.monotonic() < end and not rt.stopped():

@@ -31,7 +31,7 @@ from ..interface.qos import Qos
 from ..wire import JointStateLayout, encode_clock
 from . import qos
 from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, EXIT_TIMEOUT, NodeExit, Runtime, run as run_runtime
-from .stepping import step_of
+from ..interface.door import step_of
 
 REDRIVE_LEAD = 50         # --redrive: steps joint_states may run ahead of the controller's commands
 

@@ -14,6 +14,7 @@ turns the result back into messages. The stepping rule is the core's schedule
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -24,20 +25,16 @@ from std_msgs.msg import UInt64
 from ..core.params import TimingParams
 from ..core.twin import warm_up
 from ..core.wiring import Topic
-from ..interface.topics import INPUT_MISSES, Decoder, layout
-from ..wire import WireError
+from ..interface.door import LOCKSTEP_AHEAD, Door, step_of
+from ..interface.topics import INPUT_MISSES, layout
 from . import qos
 from .bus import IntraProcessBus, OutsideListeners
+from .diagnostics import InputDiagnostics
 from .params import ParameterBinding
 from .realtime import RealtimeStepping
 from .runtime import EXIT_TIMEOUT, NodeExit
 
 NAMESPACE = 'drill'
-
-
-def step_of(sec: int, nanosec: int, period_ns: int) -> int:
-    """Step index of a header stamp (stamps are k * period_ns exactly)."""
-    return (sec * 1_000_000_000 + nanosec + period_ns // 2) // period_ns
 
 
 @dataclass
@@ -50,7 +47,9 @@ class Input:
     newest: Any = None
     newest_step: int = -1
     used_step: int = -1
-    misses: int = 0
+    misses: int = 0      # realtime: ticks without a fresh sample, in all
+    stale: int = 0       # realtime: ticks without a fresh sample, in a row
+    dead: bool = False   # realtime: stale for dead_after_steps
 
 
 class TwinNode(RealtimeStepping, Node):
@@ -82,35 +81,36 @@ class TwinNode(RealtimeStepping, Node):
         self.error: NodeExit | None = None
         self._misses_pub = None
         self._reported_misses = -1
+        self.door_counts: Counter = Counter()   # (topic, reason) -> samples refused or clamped
 
     # --- set-up helpers for subclasses
 
-    def add_input(self, topic: Topic, signals: tuple[str, ...]) -> Input:
-        """Subscribe (raw bytes) to ``topic`` and keep the values of ``signals`` it carries."""
+    def add_input(self, topic: Topic, signals: tuple[str, ...], bounds: tuple[float, ...]) -> Input:
+        """Subscribe (raw bytes) to ``topic`` and keep the values of ``signals`` it carries, each
+        admitted by the input door (clamped to ``bounds``)."""
         port = Input(topic=self.resolve_topic_name(topic.name), signals=signals, by_step={})
         period = self.period_ns
         index = [2 + topic.signals.index(s) for s in signals]
-        decoder = Decoder(topic, signals)
+        door = Door(topic, signals, bounds, period, self.door_counts, port.topic)
+        step_ok = self._lockstep_step_ok(port) if self.lockstep else self._realtime_step_ok(port)
 
-        def on_sample(sec: int, nanosec: int, values: tuple) -> None:
-            k = step_of(sec, nanosec, period)
+        def on_sample(k: int, values: tuple) -> None:
             port.newest = values
             if k > port.newest_step:
                 port.newest_step = k
             if self.lockstep:
-                port.by_step[k] = values
+                port.by_step.setdefault(k, values)   # the first sample of a step wins
                 self._advance_lockstep()
 
         def on_message(data: bytes) -> None:
-            try:
-                fields = decoder(data)
-            except WireError as exc:
-                self.get_logger().warning(f'{port.topic}: message ignored: {exc}', throttle_duration_sec=5.0)
+            admitted = door.admit(data, step_ok)
+            if admitted is None:
+                self.get_logger().warning(f'input refused: {door.last_problem}', throttle_duration_sec=5.0)
                 return
-            on_sample(fields[0], fields[1], fields[2:])
+            on_sample(*admitted)
 
-        def on_local(fields: tuple) -> None:   # composed: the publisher's own numbers, no decoding
-            on_sample(fields[0], fields[1], tuple([fields[i] for i in index]))
+        def on_local(fields: tuple) -> None:   # composed: the twin's own numbers, no decoding, no door
+            on_sample(step_of(fields[0], fields[1], period), tuple([fields[i] for i in index]))
 
         if self.bus is not None:
             self.bus.subscribe(port.topic, on_local)
@@ -118,6 +118,21 @@ class TwinNode(RealtimeStepping, Node):
             self.create_subscription(JointState, topic.name, on_message, self.qos, raw=True)
         self.inputs.append(port)
         return port
+
+    def _lockstep_step_ok(self, port: Input) -> Callable[[int], bool]:
+        def ok(k: int) -> bool:
+            needed = self.step - 1
+            return needed <= k <= needed + LOCKSTEP_AHEAD and k not in port.by_step
+        return ok
+
+    def _realtime_step_ok(self, port: Input) -> Callable[[int], bool]:
+        window = max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
+
+        def ok(k: int) -> bool:
+            if port is self.clock_input and port.newest is None:
+                return True   # the first sample of the clock source sets this node's time base
+            return abs(k - (self.step - 1)) <= window
+        return ok
 
     def add_output(self, topic: Topic, peers: int) -> Callable[[int, Sequence[float]], None]:
         """A publisher of ``topic`` that ``peers`` twin nodes subscribe to; returns
@@ -169,6 +184,8 @@ class TwinNode(RealtimeStepping, Node):
     def start(self) -> None:
         """Publish step 0 (in lockstep once the start gate is open) and, in realtime, start the clock."""
         self.last_progress = time.monotonic()
+        self.diagnostics = InputDiagnostics(self)
+        self.create_timer(1.0, self.diagnostics.publish)
         if not self.lockstep:
             self._publish_initial()
             self._misses_pub = self.create_publisher(UInt64, f'~/{INPUT_MISSES}', self.qos)

@@ -1,0 +1,70 @@
+"""The input door: every sample a node takes from the network is checked here, once.
+
+A sample is refused, counted per topic and reason, and never reaches a device, when it
+
+- ``malformed``: is no JointState, lacks a signal the node reads, or its arrays do not match its
+  joint names (ROS convention: each of position/velocity/effort is empty or one per name);
+- ``non_finite``: carries NaN or an infinity in a value the node reads;
+- ``stamp``: is stamped before 1970 or is not a step the node can use: in lockstep a step before the
+  one it waits for or more than LOCKSTEP_AHEAD steps past it; in realtime more than the stamp window
+  away from the node's own step (a rogue future stamp would otherwise drag every clock along).
+
+A finite value outside its signal's documented bound (:class:`~drill_twin.core.device.Signal`) is
+clamped to it and counted as ``clamped``. ROS-free; the nodes publish the counts on /diagnostics.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Callable
+
+from ..core.wiring import Topic
+from ..wire import WireError
+from .topics import Decoder
+
+REASONS = ('malformed', 'non_finite', 'stamp', 'clamped')
+LOCKSTEP_AHEAD = 1000   # steps an input may run ahead of what a lockstep node waits for (re-drive: 50)
+
+
+def step_of(sec: int, nanosec: int, period_ns: int) -> int:
+    """Step index of a header stamp (stamps are k * period_ns exactly)."""
+    return (sec * 1_000_000_000 + nanosec + period_ns // 2) // period_ns
+
+
+class Door:
+    """Admits the samples of one input topic (the values of ``signals``, clamped to ``bounds``)."""
+
+    def __init__(self, topic: Topic, signals: tuple[str, ...], bounds: tuple[float, ...], period_ns: int,
+                 counts: Counter, name: str | None = None) -> None:
+        self.decode = Decoder(topic, signals)
+        self.bounds = bounds
+        self.period_ns = period_ns
+        self.counts = counts           # shared by a node's doors: (topic, reason) -> refused/clamped samples
+        self.name = name or topic.name
+        self.last_problem = ''
+
+    def _refuse(self, reason: str, problem: str) -> None:
+        self.counts[(self.name, reason)] += 1
+        self.last_problem = f'{self.name}: {reason}: {problem}'
+
+    def admit(self, data: bytes, step_ok: Callable[[int], bool]) -> tuple[int, tuple] | None:
+        """(step, values) of an acceptable sample, or None (counted) for one that is not."""
+        try:
+            fields = self.decode(data)
+        except WireError as exc:
+            self._refuse('malformed', str(exc))
+            return None
+        sec, nanosec, values = fields[0], fields[1], fields[2:]
+        for v in values:
+            if not math.isfinite(v):
+                self._refuse('non_finite', f'{v!r} in {values!r}')
+                return None
+        k = step_of(sec, nanosec, self.period_ns)
+        if sec < 0 or not step_ok(k):
+            self._refuse('stamp', f'{sec}.{nanosec:09d} s (step {k}) is not a step this node can use')
+            return None
+        clamped = tuple(min(b, max(-b, v)) for v, b in zip(values, self.bounds))
+        if clamped != values:
+            self.counts[(self.name, 'clamped')] += 1
+            self.last_problem = f'{self.name}: clamped {values!r} to the bounds {self.bounds!r}'
+        return k, clamped

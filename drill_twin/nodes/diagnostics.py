@@ -1,0 +1,42 @@
+"""/diagnostics (diagnostic_msgs/DiagnosticArray, as rqt_robot_monitor and the aggregator expect): each
+twin node's input health once a second: samples the input door refused or clamped (per topic and
+reason), inputs held for lack of a fresh sample, and dead inputs."""
+from __future__ import annotations
+
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from . import qos
+
+TOPIC = '/diagnostics'
+
+
+class InputDiagnostics:
+    def __init__(self, node: Any) -> None:
+        self.node = node
+        self.pub = node.create_publisher(DiagnosticArray, TOPIC, qos.COMMAND)
+        self.last_refused = 0
+
+    def status(self) -> DiagnosticStatus:
+        node = self.node
+        counts = node.door_counts
+        refused = sum(n for (_, reason), n in counts.items() if reason != 'clamped')
+        dead = [p.topic for p in node.inputs if p.dead]
+        values = [KeyValue(key=f'{topic} {reason}', value=str(n)) for (topic, reason), n in sorted(counts.items())]
+        values += [KeyValue(key=f'{p.topic} held', value=str(p.misses)) for p in node.inputs]
+        values += [KeyValue(key=f'{p.topic} dead', value='true' if p.dead else 'false') for p in node.inputs]
+        if dead:
+            level, message = DiagnosticStatus.ERROR, f"dead input: {', '.join(dead)}"
+        elif refused > self.last_refused:
+            level, message = DiagnosticStatus.WARN, f'{refused - self.last_refused} input samples refused'
+        else:
+            level, message = DiagnosticStatus.OK, 'inputs ok'
+        self.last_refused = refused
+        return DiagnosticStatus(level=level, name=f'drill_twin: {node.get_fully_qualified_name()} inputs',
+                                message=message, hardware_id=node.get_fully_qualified_name(), values=values)
+
+    def publish(self) -> None:
+        msg = DiagnosticArray(status=[self.status()])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.pub.publish(msg)
