@@ -79,7 +79,7 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
         commands.append(('recorder', node_command('recorder', params_file, namespace)))
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     last_step = timing.steps
-    monitor = Monitor(namespace, timing.period_ns)
+    monitor = Monitor(namespace, timing.period_ns, last_step if last_step > 0 else 2**62)
     t0 = time.monotonic()
     last_report = [0.0]
 

@@ -13,17 +13,18 @@ from .core.wiring import TWIN
 class Monitor:
     """An rclpy node in this process that collects joint_states."""
 
-    def __init__(self, namespace: str, period_ns: int) -> None:
+    def __init__(self, namespace: str, period_ns: int, last_step: int) -> None:
         import rclpy
         from sensor_msgs.msg import JointState
 
-        from .interface.topics import Decoder
+        from collections import Counter
+
+        from .interface.door import Door
         from .nodes import qos
         from .nodes.runtime import make_executor
-        from .interface.door import step_of
-        from .wire import WireError
         topic = TWIN.carrier('omega1')
-        decode = Decoder(topic)
+        door = Door(topic, topic.signals, tuple(TWIN.signal(s).bound for s in topic.signals), period_ns, Counter())
+        self.refused = door.counts
         self.rclpy = rclpy
         self.context = rclpy.Context()
         dds.configure()
@@ -34,12 +35,11 @@ class Monitor:
         self.newest = -1
 
         def on_joint_states(data: bytes) -> None:
-            try:
-                fields = decode(data)
-            except WireError:
+            admitted = door.admit(data, lambda k: 0 <= k <= last_step and k not in self.rows)   # first sample wins
+            if admitted is None:
                 return
-            k = step_of(fields[0], fields[1], period_ns)
-            self.rows[k] = (k, *fields[2:])
+            k, values = admitted
+            self.rows[k] = (k, *values)
             self.arrivals.append((time.monotonic(), k))
             self.newest = max(self.newest, k)
 

@@ -30,6 +30,9 @@ def descriptor(name: str, f: Any) -> ParameterDescriptor:
     return d
 
 
+ROS_OWN = {'use_sim_time', 'start_type_description_service'}   # rclpy's own, not ours
+
+
 class ParameterBinding:
     """Declares the fields of several records on a node and keeps the records current.
 
@@ -54,6 +57,12 @@ class ParameterBinding:
         self._pending: dict[type, Any] | None = None
 
     def load(self) -> dict[type, Any]:
+        unknown = sorted(n for n in getattr(self.node, '_parameter_overrides', {})
+                         if n not in self.owner and n not in ROS_OWN and not n.startswith('qos_overrides.'))
+        if unknown:   # a misspelt name in a params file or on the command line would otherwise do nothing
+            self.node.get_logger().warning(
+                f"ignoring parameters this node does not have: {', '.join(unknown)} "
+                f"(it has: {', '.join(sorted(self.owner))})")
         for cls in self.classes:
             values = {f.name: _value(self.node.get_parameter(f.name)) for f in fields(cls)}
             self.records[cls] = from_mapping(cls, values)

@@ -35,6 +35,7 @@ from .realtime import RealtimeStepping
 from .runtime import EXIT_TIMEOUT, NodeExit
 
 NAMESPACE = 'drill'
+POLL_AFTER_S = 0.2   # lockstep: a wait longer than this reads the subscriptions directly
 
 
 @dataclass
@@ -82,6 +83,8 @@ class TwinNode(RealtimeStepping, Node):
         self._misses_pub = None
         self._reported_misses = -1
         self.door_counts: Counter = Counter()   # (topic, reason) -> samples refused or clamped
+        self._takers: list[tuple[Any, Callable[[bytes], None]]] = []   # (subscription, its callback)
+        self.polled = 0
 
     # --- set-up helpers for subclasses
 
@@ -115,7 +118,8 @@ class TwinNode(RealtimeStepping, Node):
         if self.bus is not None:
             self.bus.subscribe(port.topic, on_local)
         else:
-            self.create_subscription(JointState, topic.name, on_message, self.qos, raw=True)
+            sub = self.create_subscription(JointState, topic.name, on_message, self.qos, raw=True)
+            self._takers.append((sub, on_message))
         self.inputs.append(port)
         return port
 
@@ -266,13 +270,29 @@ class TwinNode(RealtimeStepping, Node):
         limit = self.timing.startup_timeout_s if self.step <= 1 else self.timing.step_timeout_s
         if self.step == 0:
             limit = self.timing.startup_timeout_s
-        if time.monotonic() - self.last_progress > limit:
+        waited = time.monotonic() - self.last_progress
+        if waited > POLL_AFTER_S and self.step > 0:
+            self.take_waiting_samples()
+        if waited > limit:
             if self.step == 0 and not self.start_gate_open():
                 raise NodeExit(EXIT_TIMEOUT, f'lockstep start timed out after {limit:g} s waiting for '
                                f'{self.start_gate_waiting_for()}')
             raise NodeExit(EXIT_TIMEOUT, (
                 f'lockstep step {self.step} timed out after {limit:g} s waiting for step {self.step - 1} on '
                 f"{', '.join(self.missing_topics())}"))
+
+    def take_waiting_samples(self) -> None:
+        """Take what the subscriptions hold without the executor's notice. Under a flood of foreign
+        messages rclpy's EventsExecutor was seen to leave a sample unread (lockstep then stalls);
+        a lockstep node that waits longer than POLL_AFTER_S reads its subscriptions directly."""
+        for sub, callback in self._takers:
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(JointState, True)
+                if taken is None:
+                    break
+                self.polled += 1
+                callback(taken[0])
 
     def unacknowledged_topics(self, timeout_s: float) -> list[str]:
         """Wait (at most ``timeout_s`` in all) until every reliable subscriber acknowledged every

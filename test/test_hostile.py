@@ -1,0 +1,214 @@
+"""The twin under hostile input and faults, live: a flood of garbage on every input topic during a
+lockstep run changes nothing and is counted on /diagnostics; a recorder stopped for 3 s loses
+nothing; a dead controller in realtime is reported and the drive's torque ramps to zero."""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import BIN, ROOT
+from drill_twin.core.config import load_scenario, resolve
+from drill_twin.core.wiring import TWIN
+from drill_twin.launcher import run_scenario
+from drill_twin.wire import encode_joint_state
+
+REFERENCE = np.load(ROOT / 'test' / 'fixtures' / 'reference_100hz.npz')
+SIGNALS = [str(s) for s in REFERENCE['signals']]
+JS_COLUMNS = [SIGNALS.index(s) for s in ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')]
+
+
+def garbage(topic, k: int) -> list[bytes]:
+    """Messages every door must refuse: NaN and infinities at a step's stamp, a layout that does not
+    match its joints, far-future and negative stamps (with values far out of bounds)."""
+    sec, nsec = divmod(k * 10_000_000, 1_000_000_000)
+    n = len(topic.joints)
+    fields = lambda v: [[v] * n if getattr(topic, f) else [] for f in ('position', 'velocity', 'effort')]  # noqa
+    return [encode_joint_state(sec, nsec, '', list(topic.joints), *fields(float('nan'))),
+            encode_joint_state(sec, nsec, '', list(topic.joints), *fields(float('-inf'))),
+            encode_joint_state(sec, nsec, '', [*topic.joints, 'extra'], [1.0], [2.0], [3.0]),
+            encode_joint_state(sec + 10_000, nsec, '', list(topic.joints), *fields(1e308)),
+            encode_joint_state(-100, 0, '', list(topic.joints), *fields(1e308))]
+
+
+class Flooder(threading.Thread):
+    """A hostile node in this process: garbage on every twin topic, and /diagnostics collected."""
+
+    def __init__(self, pause_s: float = 0.02) -> None:
+        super().__init__(daemon=True)
+        self.pause_s = pause_s   # 25 messages a round: ~1000 a second
+        self.stop = threading.Event()
+        self.ready = threading.Event()
+        self.sent = 0
+        self.diagnostics: dict[str, dict[str, str]] = {}
+
+    def run(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from sensor_msgs.msg import JointState
+
+        from drill_twin.nodes import qos
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        node = rclpy.create_node('flooder', namespace='drill', context=context)
+        pubs = [(t, node.create_publisher(JointState, t.name, qos.COMMAND)) for t in TWIN.topics]
+
+        def on_diag(msg) -> None:
+            for s in msg.status:
+                self.diagnostics[s.hardware_id] = {kv.key: kv.value for kv in s.values}
+
+        node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.COMMAND)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        self.ready.set()
+        k = 0
+        while not self.stop.is_set():
+            for topic, pub in pubs:
+                for data in garbage(topic, k):
+                    pub.publish(data)
+                    self.sent += 1
+            k += 7
+            executor.spin_once(timeout_sec=0.0)
+            time.sleep(self.pause_s)
+        end = time.monotonic() + 1.5   # the last diagnostics
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_path, ros_domain):
+    scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=20.0)
+    flood = Flooder()
+    flood.start()
+    assert flood.ready.wait(30)
+    try:
+        result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run', bag_dir=tmp_path / 'bag')
+    finally:
+        flood.stop.set()
+        flood.join(30)
+    assert result.exit_code == 0, result.messages
+    assert flood.sent > 1000
+    ref = np.ascontiguousarray(REFERENCE['paper_pi_compensation'][:2001][:, JS_COLUMNS])
+    assert result.samples[:, 1:].tobytes() == ref.tobytes()          # bit for bit as without the flood
+    refused = {node: {k: int(v) for k, v in values.items() if k.split()[-1] in ('malformed', 'non_finite', 'stamp')}
+               for node, values in flood.diagnostics.items()}
+    for name in TWIN.names:
+        counts = refused.get(f'/drill/{name}', {})
+        assert {k.split()[-1] for k, v in counts.items() if v > 0} == {'malformed', 'non_finite', 'stamp'}, name
+    for log in (tmp_path / 'run').glob('*.log'):
+        assert 'Traceback' not in log.read_text(), log
+
+
+def _pids_with(marker: str, exe: str) -> list[int]:
+    out = []
+    for d in Path('/proc').iterdir():
+        if d.name.isdigit():
+            try:
+                argv = (d / 'cmdline').read_bytes().decode(errors='replace').split('\0')
+            except OSError:
+                continue
+            if any(marker in a for a in argv) and any(a.endswith('/' + exe) for a in argv[:2]):
+                out.append(int(d.name))
+    return out
+
+
+def test_a_recorder_stopped_for_3_s_loses_nothing(tmp_path, ros_domain):
+    scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=30.0)
+    bag = tmp_path / 'bag'
+    stopped = []
+
+    def pause_the_recorder() -> None:
+        end = time.monotonic() + 30
+        while not (pids := _pids_with(str(tmp_path / 'run'), 'recorder')) and time.monotonic() < end:
+            time.sleep(0.05)
+        time.sleep(1.0)
+        for pid in pids:
+            os.kill(pid, signal.SIGSTOP)
+            stopped.append(pid)
+        time.sleep(3.0)
+        for pid in pids:
+            os.kill(pid, signal.SIGCONT)
+
+    t = threading.Thread(target=pause_the_recorder, daemon=True)
+    t.start()
+    result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run', bag_dir=bag)
+    t.join(30)
+    assert stopped, 'the recorder was never paused'
+    assert result.exit_code == 0, result.messages
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/drill/joint_states']
+        rows = {}
+        for conn, _t, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            rows[round(msg.header.stamp.sec * 100 + msg.header.stamp.nanosec / 1e7)] = \
+                (*msg.position, *msg.velocity, *msg.effort)
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    steps = 3001
+    for topic in TWIN.topics:
+        assert counts[f'/drill/{topic.name}'] == steps, topic.name
+    got = np.array([rows[k] for k in range(steps)])
+    ref = REFERENCE['paper_pi_compensation'][:steps][:, JS_COLUMNS]
+    assert got.tobytes() == np.ascontiguousarray(ref).tobytes()
+
+
+def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_domain):
+    import subprocess
+
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from sensor_msgs.msg import JointState
+
+    from drill_twin.core.params import DriveParams
+    from drill_twin.nodes import qos
+    procs = {n: subprocess.Popen([str(BIN / n)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for n in TWIN.names}
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('probe', context=context)
+        torque: list[tuple[float, float]] = []
+        node.create_subscription(JointState, '/drill/top_drive/state',
+                                 lambda m: torque.append((time.monotonic(), m.effort[0])), qos.REALTIME)
+        dead_at = []
+        node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: dead_at.extend(
+            time.monotonic() for s in m.status if s.hardware_id == '/drill/top_drive'
+            and s.level == DiagnosticStatus.ERROR and 'torque_command' in s.message), qos.COMMAND)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        end = time.monotonic() + 60
+        while (not torque or abs(torque[-1][1]) < 3000.0) and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert torque and abs(torque[-1][1]) >= 3000.0, 'the twin never got going'
+        procs['controller'].kill()
+        killed = time.monotonic()
+        before = abs(torque[-1][1])
+        ramp_s = before / DriveParams().safe_torque_ramp
+        while time.monotonic() < killed + ramp_s + 3.0:
+            executor.spin_once(timeout_sec=0.05)
+        assert dead_at and dead_at[0] - killed < 1.5      # reported on the next 1 Hz diagnostics
+        late = [abs(v) for t, v in torque if t > killed + ramp_s + 0.5]
+        assert late and max(late) < 1.0, f'torque {max(late) if late else None} N m after the ramp'
+        mid = [abs(v) for t, v in torque if killed + 0.3 * ramp_s < t < killed + 0.6 * ramp_s]
+        assert mid and 0.2 * before < np.median(mid) < 0.9 * before      # a ramp, not a jump
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for name, p in procs.items():
+            try:
+                out, _ = p.communicate(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                out, _ = p.communicate()
+            if name == 'top_drive':
+                assert 'is dead' in out, out
