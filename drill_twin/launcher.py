@@ -39,6 +39,7 @@ class RunResult:
     loop_wall_s: float            # wall time between the first and the last sample the monitor saw
     loop_sim_s: float             # simulated time between them
     messages: list[str] = field(default_factory=list)
+    arrivals: list[tuple[float, int]] = field(default_factory=list)   # (monotonic time, step) at the monitor
 
     @property
     def real_time_factor(self) -> float:
@@ -118,4 +119,5 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                             'misses what was published before it connected)')
     summary = summarize(samples[:, 0] * timing.dt, samples[:, 4], samples[:, 3]) if len(samples) else None
     sim = (samples[-1, 0] * timing.dt) if len(samples) else 0.0
-    return RunResult(code, samples, summary, wall, sim, loop_wall, loop_steps * timing.dt, messages)
+    return RunResult(code, samples, summary, wall, sim, loop_wall, loop_steps * timing.dt, messages,
+                     monitor.arrivals)

@@ -212,3 +212,52 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
                 out, _ = p.communicate()
             if name == 'top_drive':
                 assert 'is dead' in out, out
+
+
+def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_parameters(tmp_path, ros_domain):
+    import yaml
+
+    from drill_twin.bag.repair import repair_bag
+    scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=120.0)
+    records = resolve(None, scenario)
+    bag = tmp_path / 'bag'
+    killed = []
+    monitor_steps: list[tuple[float, int]] = []
+
+    def kill_the_recorder() -> None:
+        end = time.monotonic() + 60
+        while time.monotonic() < end:
+            pids = _pids_with(str(tmp_path / 'run'), 'recorder')
+            mcap = bag / 'bag_0.mcap'
+            if pids and mcap.exists() and mcap.stat().st_size > 4_000_000:   # a few seconds into the run
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(time.monotonic())
+                return
+            time.sleep(0.02)
+
+    t = threading.Thread(target=kill_the_recorder, daemon=True)
+    t.start()
+    records = {n: {cls: (replace(r, ack_timeout_s=5.0) if hasattr(r, 'ack_timeout_s') else r)
+                   for cls, r in recs.items()} for n, recs in records.items()}
+    result = run_scenario(scenario, records, tmp_path / 'run', bag_dir=bag)
+    t.join(60)
+    assert killed, 'the recorder was never killed'
+    assert result.exit_code != 0 and any('recorder exited with signal SIGKILL' in m for m in result.messages)
+    monitor_steps = result.samples[:, 0]
+    repaired = repair_bag(bag)
+    steps = repaired.per_topic['/drill/joint_states']
+    assert steps > 100
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    snapshot = yaml.safe_load(meta['custom_data']['drill_twin.parameters'])
+    assert snapshot['/drill/controller']['ros__parameters']['kp'] == 2.0
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/drill/joint_states']
+        got = sorted(round(m.header.stamp.sec * 100 + m.header.stamp.nanosec / 1e7)
+                     for m in (reader.deserialize(raw, c.msgtype) for c, _t, raw in reader.messages(connections=conns)))
+    assert got == list(range(len(got)))                      # every step from the start, none missing
+    assert len(monitor_steps) > len(got)                      # the twin ran on after the kill
+    at_kill = max(k for t, k in result.arrivals if t <= killed[0])
+    second_before = max((k for t, k in result.arrivals if t <= killed[0] - 1.0), default=0)
+    print(f'killed at step {at_kill}; a second before: {second_before}; repaired bag: {len(got)} steps')
+    assert len(got) >= second_before
