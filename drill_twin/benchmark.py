@@ -134,7 +134,11 @@ def main(quick: bool = False) -> int:
         bag = Path(d) / 'bench'
         loop, total = bench_four_processes(bag)
         print(f'four processes + recorder  {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
-        ours, theirs, n = bench_reading(bag, 3 if quick else 5)
-        print(f'reading the bag ({n} msgs)  drill_twin {ours:.3f} s, rosbags {theirs:.3f} s '
-              f'({theirs / ours:.1f}x faster)')
+        try:
+            ours, theirs, n = bench_reading(bag, 3 if quick else 5)
+        except ImportError as exc:   # rosbags comes with the test dependencies only
+            print(f'reading the bag: skipped, {exc.name} is not installed (scripts/setup --dev installs it)')
+        else:
+            print(f'reading the bag ({n} msgs)  drill_twin {ours:.3f} s, rosbags {theirs:.3f} s '
+                  f'({theirs / ours:.1f}x faster)')
     return 0

@@ -25,6 +25,8 @@ from .core.twin import NonFiniteStateError
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='drill-twin', description=__doc__.split('\n')[0])
+    from . import __version__
+    p.add_argument('--version', action='version', version=f'drill-twin {__version__}')
     sub = p.add_subparsers(dest='command', required=True)
 
     def scenario_cmd(name: str, help_: str, func) -> argparse.ArgumentParser:
@@ -77,6 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument('--bag-dir', default='bags')
     rep.add_argument('--log-dir', default='log/drill_twin')
     rep.add_argument('--namespace', default='drill')
+    rep.add_argument('--overwrite', action='store_true', help='replace the bags of earlier paper runs in --bag-dir')
     rep.set_defaults(func=cmd_report)
     rd = sub.add_parser('redrive', help="feed a recorded run's joint_states into a live compensator and controller")
     rd.add_argument('bag')
@@ -95,6 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ['replay']:   # the replay executable's own arguments, --help included
+        from .nodes.replay import run as replay
+        return replay(['replay', *argv[1:]])
     if '--window' in argv[:-1] and argv[argv.index('--window') + 1].startswith('-'):   # argparse: an option
         i = argv.index('--window')
         argv[i:i + 2] = [f'--window={argv[i + 1]}']

@@ -181,7 +181,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         bag = Path(args.bag_dir) / name
         print(f'{name}: four processes, recording to {bag}/')
         result = run_scenario(scenario, records, Path(args.log_dir) / name, namespace=args.namespace,
-                              bag_dir=bag, overwrite=True)
+                              bag_dir=bag, overwrite=args.overwrite)
         for m in result.messages:
             print(f'  error: {m}', file=sys.stderr)
         if result.exit_code != 0:

@@ -55,6 +55,26 @@ def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
     return '\n'.join(lines)
 
 
+def node_help(name: str, wiring: Wiring = TWIN) -> str:
+    """``<executable> --help`` of a device node: what it is, its topics and its parameters."""
+    device = wiring.devices[name]
+    lines = [f'usage: ros2 run drill_twin {name} [--ros-args -p NAME:=VALUE ... | --params-file FILE '
+             '| -r __ns:=/NS]', '', f'{name}: {device.description}', '',
+             'subscribes (relative to the namespace, default /drill):']
+    lines += [f'  {t.name}: {", ".join(s for s in wiring.sources(name) if s in t.signals)}'
+              for t in wiring.subscribed_by(name)]
+    lines += ['publishes:'] + [f'  {t.name}: {", ".join(t.signals)}' for t in wiring.published_by(name)]
+    lines += [f'  {c.topic} (std_msgs/Float64, in): {c.description}' for c in device.commands]
+    lines += ['', 'parameters (name = default [unit] allowed; * may change while running):']
+    for cls in (TimingParams, *NODE_RECORDS[name]):
+        for f in fields(cls):
+            s = f.metadata['spec']
+            lines.append(f"  {f.name} = {f.default!r} [{s.unit}] {s.allowed()}{' *' if s.runtime else ''}: "
+                         f'{s.description}')
+    lines += ['', 'example: ros2 run drill_twin ' + name + ' --ros-args -p clock_mode:=lockstep -p duration_s:=60.0']
+    return '\n'.join(lines)
+
+
 def update_readme(path: str = 'README.md') -> None:
     """Replace both tables in the README (each runs from its header row to the next blank line)."""
     text = open(path).read()

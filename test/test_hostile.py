@@ -175,8 +175,13 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
     try:
         node = rclpy.create_node('probe', context=context)
         torque: list[tuple[float, float]] = []
-        node.create_subscription(JointState, '/drill/top_drive/state',
-                                 lambda m: torque.append((time.monotonic(), m.effort[0])), qos.REALTIME)
+        stamped: list[tuple[int, float]] = []   # (step from the header stamp, T2)
+
+        def on_torque(m) -> None:
+            torque.append((time.monotonic(), m.effort[0]))
+            stamped.append((round(m.header.stamp.sec * 100 + m.header.stamp.nanosec / 1e7), m.effort[0]))
+
+        node.create_subscription(JointState, '/drill/top_drive/state', on_torque, qos.REALTIME)
         dead_at = []
         node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: dead_at.extend(
             time.monotonic() for s in m.status if s.hardware_id == '/drill/top_drive'
@@ -196,8 +201,12 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
         assert dead_at and dead_at[0] - killed < 1.5      # reported on the next 1 Hz diagnostics
         late = [abs(v) for t, v in torque if t > killed + ramp_s + 0.5]
         assert late and max(late) < 1.0, f'torque {max(late) if late else None} N m after the ramp'
-        mid = [abs(v) for t, v in torque if killed + 0.3 * ramp_s < t < killed + 0.6 * ramp_s]
-        assert mid and 0.2 * before < np.median(mid) < 0.9 * before      # a ramp, not a jump
+        # a ramp, not a jump: from the kill on, T2 never falls by more than twice the ramp's step per step
+        after = sorted((k, abs(v)) for (t, _), (k, v) in zip(torque, stamped) if t > killed)
+        drops = [(a[1] - b[1]) / max(1, b[0] - a[0]) for a, b in zip(after, after[1:])]
+        ramp_step = DriveParams().safe_torque_ramp * 0.01
+        assert max(drops) <= 2.0 * ramp_step, f'largest drop {max(drops):.1f} N m a step'
+        assert sum(1 for d in drops if d > 0.5 * ramp_step) >= 0.5 * before / ramp_step   # it ramps down
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)

@@ -216,6 +216,17 @@ def _record(rt: Runtime) -> int:
 
 
 def main(args: list[str] | None = None) -> int:
+    import sys
+    from dataclasses import fields
+
+    from .runtime import wants_help
+    if wants_help(sys.argv if args is None else args):   # starts nothing, creates no bag
+        print(__doc__.strip() + '\n\nparameters (--ros-args -p NAME:=VALUE):')
+        for cls in (RecorderParams, TimingParams):
+            for f in fields(cls):
+                print(f"  {f.name} = {f.default!r}: {f.metadata['spec'].description}")
+        print('\nexample: ros2 run drill_twin recorder --ros-args -p bag_dir:=bags/live')
+        return EXIT_OK
     return run(_record, args)
 
 

@@ -38,6 +38,14 @@ def make_executor(context: Any = None) -> Any:
         return rclpy.executors.SingleThreadedExecutor(context=context)
 
 
+def wants_help(argv: Sequence[str]) -> bool:
+    """``-h``/``--help`` among an executable's own arguments (before ``--ros-args``)."""
+    own = list(argv[1:])
+    if '--ros-args' in own:
+        own = own[:own.index('--ros-args')]
+    return '-h' in own or '--help' in own
+
+
 class Runtime:
     """What a body gets: ``stopped()`` (a SIGINT/SIGTERM arrived), an ``executor``, ``spin(timeout)``,
     and ``adopt(node)`` (spun by the executor, destroyed at shutdown)."""

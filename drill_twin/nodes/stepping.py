@@ -25,17 +25,17 @@ from std_msgs.msg import UInt64
 from ..core.params import TimingParams
 from ..core.twin import warm_up
 from ..core.wiring import Topic
-from ..interface.door import LOCKSTEP_AHEAD, Door, step_of
+from ..interface.door import Door, step_of
 from ..interface.topics import INPUT_MISSES, layout
 from . import qos
 from .bus import IntraProcessBus, OutsideListeners
 from .diagnostics import InputDiagnostics
 from .params import ParameterBinding
+from .lockstep import LockstepStepping
 from .realtime import RealtimeStepping
-from .runtime import EXIT_TIMEOUT, NodeExit
+from .runtime import NodeExit
 
 NAMESPACE = 'drill'
-POLL_AFTER_S = 0.2   # lockstep: a wait longer than this reads the subscriptions directly
 
 
 @dataclass
@@ -53,7 +53,7 @@ class Input:
     dead: bool = False   # realtime: stale for dead_after_steps
 
 
-class TwinNode(RealtimeStepping, Node):
+class TwinNode(LockstepStepping, RealtimeStepping, Node):
     """Base of the plant, top_drive, friction_compensator and controller nodes."""
 
     def __init__(self, name: str, records: Sequence[type], intra_process_bus: IntraProcessBus | None = None,
@@ -122,12 +122,6 @@ class TwinNode(RealtimeStepping, Node):
             self._takers.append((sub, on_message))
         self.inputs.append(port)
         return port
-
-    def _lockstep_step_ok(self, port: Input) -> Callable[[int], bool]:
-        def ok(k: int) -> bool:
-            needed = self.step - 1
-            return needed <= k <= needed + LOCKSTEP_AHEAD and k not in port.by_step
-        return ok
 
     def _realtime_step_ok(self, port: Input) -> Callable[[int], bool]:
         window = max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
@@ -223,24 +217,6 @@ class TwinNode(RealtimeStepping, Node):
         short = self._short_outputs()
         return ('subscribers on ' + ', '.join(short) + ' (observers)') if short else 'the plant to start'
 
-    def _advance_lockstep(self) -> None:
-        if self.step == 0:
-            if not self.start_gate_open():
-                return
-            self._publish_initial()
-        inputs = self.inputs
-        while not self.finished and self.error is None:
-            prev = self.step - 1
-            for p in inputs:
-                if prev not in p.by_step:
-                    return
-            values = [p.by_step.pop(prev) for p in inputs]
-            for p in inputs:   # drop anything older than what we just used (rare: duplicates, history)
-                if len(p.by_step) > 8:
-                    for k in [k for k in p.by_step if k < prev]:
-                        del p.by_step[k]
-            self._run_step(values)
-
     def _run_step(self, values: list[Any]) -> None:
         try:
             self.publish_step(self.step, values)
@@ -259,40 +235,6 @@ class TwinNode(RealtimeStepping, Node):
                 f'finished {self.last_step} steps; steps 1..{self.last_step} took {loop:.3f} s wall '
                 f'({(self.last_step - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)'
                 + ('' if self.lockstep else f'; {misses} inputs held, {self.overruns} overruns'))
-
-    def missing_topics(self) -> list[str]:
-        prev = self.step - 1
-        return [p.topic for p in self.inputs if prev not in p.by_step]
-
-    def check_timeout(self) -> None:
-        if not self.lockstep or self.finished:
-            return
-        limit = self.timing.startup_timeout_s if self.step <= 1 else self.timing.step_timeout_s
-        if self.step == 0:
-            limit = self.timing.startup_timeout_s
-        waited = time.monotonic() - self.last_progress
-        if waited > POLL_AFTER_S and self.step > 0:
-            self.take_waiting_samples()
-        if waited > limit:
-            if self.step == 0 and not self.start_gate_open():
-                raise NodeExit(EXIT_TIMEOUT, f'lockstep start timed out after {limit:g} s waiting for '
-                               f'{self.start_gate_waiting_for()}')
-            raise NodeExit(EXIT_TIMEOUT, (
-                f'lockstep step {self.step} timed out after {limit:g} s waiting for step {self.step - 1} on '
-                f"{', '.join(self.missing_topics())}"))
-
-    def take_waiting_samples(self) -> None:
-        """Take what the subscriptions hold without the executor's notice. Under a flood of foreign
-        messages rclpy's EventsExecutor was seen to leave a sample unread (lockstep then stalls);
-        a lockstep node that waits longer than POLL_AFTER_S reads its subscriptions directly."""
-        for sub, callback in self._takers:
-            while True:
-                with sub.handle:
-                    taken = sub.handle.take_message(JointState, True)
-                if taken is None:
-                    break
-                self.polled += 1
-                callback(taken[0])
 
     def unacknowledged_topics(self, timeout_s: float) -> list[str]:
         """Wait (at most ``timeout_s`` in all) until every reliable subscriber acknowledged every

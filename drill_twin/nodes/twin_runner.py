@@ -11,7 +11,7 @@ from typing import Sequence
 from ..core.wiring import TWIN, Wiring
 from .bus import IntraProcessBus
 from .device_node import DeviceNode
-from .runtime import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, NodeExit, Runtime, run
+from .runtime import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, NodeExit, Runtime, run, wants_help
 from .stepping import TwinNode
 
 
@@ -105,6 +105,10 @@ def device_main(args: list[str] | None = None) -> int:
     if name is None:
         print(f"error: which device? (expected one of: {', '.join(TWIN.names)})", file=sys.stderr)
         return EXIT_BAD_PARAMETER
+    if wants_help(argv):   # starts nothing
+        from ..docs import node_help
+        print(node_help(name))
+        return EXIT_OK
     return run_twin([name], argv)
 
 

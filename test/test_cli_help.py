@@ -1,0 +1,40 @@
+"""Every executable answers --help without starting anything; drill-twin --version; report refuses to
+replace earlier bags without --overwrite."""
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from conftest import BIN
+from drill_twin.core.wiring import TWIN
+
+
+@pytest.mark.parametrize('exe', [*TWIN.names, 'twin', 'recorder', 'replay'])
+def test_help_starts_nothing(exe, tmp_path):
+    r = subprocess.run([str(BIN / exe), '--help'], capture_output=True, text=True, timeout=30, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert 'usage' in r.stdout.lower() or 'example' in r.stdout.lower()
+    assert list(tmp_path.iterdir()) == []          # no bag, no log: nothing started
+    if exe in TWIN.names:
+        for f in ('rate_hz', 'clock_mode', *[p for p in ('kp', 'j1', 'k_m', 't_d') if p in r.stdout]):
+            assert f in r.stdout
+
+
+def test_version_and_replay_help():
+    from drill_twin import __version__
+    r = subprocess.run([str(BIN / 'drill-twin'), '--version'], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0 and r.stdout.strip() == f'drill-twin {__version__}'
+    r = subprocess.run([str(BIN / 'drill-twin'), 'replay', '--help'], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0 and '--rate' in r.stdout
+
+
+def test_report_refuses_to_replace_earlier_bags(tmp_path):
+    bags = tmp_path / 'bags'
+    (bags / 'paper_open_loop').mkdir(parents=True)
+    (bags / 'paper_open_loop' / 'metadata.yaml').write_text('earlier run\n')
+    r = subprocess.run([str(BIN / 'drill-twin'), 'report', '--bag-dir', str(bags), '--out', str(tmp_path / 'out'),
+                        '--log-dir', str(tmp_path / 'log')], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert 'paper_open_loop' in r.stderr and 'overwrite' in r.stderr and 'Traceback' not in r.stderr
+    assert (bags / 'paper_open_loop' / 'metadata.yaml').read_text() == 'earlier run\n'
