@@ -175,13 +175,11 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
     try:
         node = rclpy.create_node('probe', context=context)
         torque: list[tuple[float, float]] = []
-        stamped: list[tuple[int, float]] = []   # (step from the header stamp, T2)
 
         def on_torque(m) -> None:
             torque.append((time.monotonic(), m.effort[0]))
-            stamped.append((round(m.header.stamp.sec * 100 + m.header.stamp.nanosec / 1e7), m.effort[0]))
 
-        node.create_subscription(JointState, '/drill/top_drive/state', on_torque, qos.REALTIME)
+        node.create_subscription(JointState, '/drill/top_drive/state', on_torque, qos.OBSERVER)
         dead_at = []
         node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: dead_at.extend(
             time.monotonic() for s in m.status if s.hardware_id == '/drill/top_drive'
@@ -201,11 +199,12 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
         assert dead_at and dead_at[0] - killed < 1.5      # reported on the next 1 Hz diagnostics
         late = [abs(v) for t, v in torque if t > killed + ramp_s + 0.5]
         assert late and max(late) < 1.0, f'torque {max(late) if late else None} N m after the ramp'
-        # a ramp, not a jump: from the kill on, T2 never falls by more than twice the ramp's step per step
-        after = sorted((k, abs(v)) for (t, _), (k, v) in zip(torque, stamped) if t > killed)
-        drops = [(a[1] - b[1]) / max(1, b[0] - a[0]) for a, b in zip(after, after[1:])]
+        # a ramp, not a jump: from the kill on, T2 never falls by more than twice the ramp's step per tick
+        # (one top_drive/state message per tick of the drive; a lagging node catches up tick by tick)
+        after = [abs(v) for t, v in torque if t > killed]
+        drops = [a - b for a, b in zip(after, after[1:])]
         ramp_step = DriveParams().safe_torque_ramp * 0.01
-        assert max(drops) <= 2.0 * ramp_step, f'largest drop {max(drops):.1f} N m a step'
+        assert max(drops) <= 2.0 * ramp_step, f'largest drop {max(drops):.1f} N m a tick'
         assert sum(1 for d in drops if d > 0.5 * ramp_step) >= 0.5 * before / ramp_step   # it ramps down
         node.destroy_node()
     finally:
