@@ -20,15 +20,20 @@ except ImportError:  # pragma: no cover
 
 
 def kernel(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Compile ``fn`` in nopython mode with an on-disk cache, or return it unchanged."""
+    """Compile ``fn`` in nopython mode with an on-disk cache (or return it unchanged), inlined into
+    its callers: the generated monolithic loop then keeps the devices' small arrays and scalars in
+    registers (measured: 17 000x against 10 800x real time without inlining)."""
+    if _njit is None:
+        return fn
+    return _njit(cache=True, nogil=True, inline='always')(fn)
+
+
+def large_kernel(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """A kernel too large to inline everywhere (the plant's integrator): called, not inlined, which
+    keeps a cold start's compilation to seconds."""
     if _njit is None:
         return fn
     return _njit(cache=True, nogil=True)(fn)
 
 
-def device_kernel(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """A device's update or output function: a kernel that numba also inlines into the compiled
-    monolithic loop, where the loop's small arrays then live in registers."""
-    if _njit is None:
-        return fn
-    return _njit(cache=True, nogil=True, inline='always')(fn)
+device_kernel = kernel   # a device's update and output functions

@@ -16,7 +16,7 @@ import numpy as np
 
 from .device import Device, Records, Signal
 from .friction import FrictionParams, friction_vector, t_lob
-from .jit import device_kernel, kernel
+from .jit import device_kernel, kernel, large_kernel
 from .spec import PAPER, param
 
 RTOL = 1e-10
@@ -42,7 +42,7 @@ def plant_rhs(omega1, phi, omega2, t2, j1, j2, c1, c2, k, t_d, a1, a2, a3):
     return omega1, dw1, omega2 - omega1, dw2
 
 
-@kernel
+@large_kernel
 def plant_advance(phi1, omega1, phi, omega2, h, t2, dt, j1, j2, c1, c2, k, t_d, a1, a2, a3):
     """Integrate the plant over ``dt`` [s] with T2 held; returns (phi1, omega1, phi, omega2, h_next).
 
