@@ -55,16 +55,23 @@ class Door:
             self._refuse('malformed', str(exc))
             return None
         sec, nanosec, values = fields[0], fields[1], fields[2:]
-        for v in values:
-            if not math.isfinite(v):
-                self._refuse('non_finite', f'{v!r} in {values!r}')
-                return None
-        k = step_of(sec, nanosec, self.period_ns)
+        within = True
+        for v, b in zip(values, self.bounds):
+            if not -b <= v <= b:   # also false for NaN
+                within = False
+                break
+        if not within:
+            for v in values:
+                if not math.isfinite(v):
+                    self._refuse('non_finite', f'{v!r} in {values!r}')
+                    return None
+        period = self.period_ns
+        k = (sec * 1_000_000_000 + nanosec + period // 2) // period   # step_of, inlined: the hot path
         if sec < 0 or not step_ok(k):
             self._refuse('stamp', f'{sec}.{nanosec:09d} s (step {k}) is not a step this node can use')
             return None
-        clamped = tuple(min(b, max(-b, v)) for v, b in zip(values, self.bounds))
-        if clamped != values:
-            self.counts[(self.name, 'clamped')] += 1
-            self.last_problem = f'{self.name}: clamped {values!r} to the bounds {self.bounds!r}'
-        return k, clamped
+        if within:
+            return k, values
+        self.counts[(self.name, 'clamped')] += 1
+        self.last_problem = f'{self.name}: clamped {values!r} to the bounds {self.bounds!r}'
+        return k, tuple(min(b, max(-b, v)) for v, b in zip(values, self.bounds))
