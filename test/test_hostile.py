@@ -124,11 +124,12 @@ def test_a_recorder_stopped_for_3_s_loses_nothing(tmp_path, ros_domain):
     bag = tmp_path / 'bag'
     stopped = []
 
-    def pause_the_recorder() -> None:
-        end = time.monotonic() + 30
-        while not (pids := _pids_with(str(tmp_path / 'run'), 'recorder')) and time.monotonic() < end:
-            time.sleep(0.05)
-        time.sleep(1.0)
+    def pause_the_recorder() -> None:   # mid-run: once the bag holds a few thousand messages
+        end = time.monotonic() + 60
+        mcap = bag / 'bag_0.mcap'
+        while time.monotonic() < end and not (mcap.exists() and mcap.stat().st_size > 1_000_000):
+            time.sleep(0.02)
+        pids = _pids_with(str(tmp_path / 'run'), 'recorder')
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
             stopped.append(pid)

@@ -29,6 +29,7 @@ from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run
 
 # topic (relative to the namespace) -> (type name, carries a step stamp): from the wiring
 TOPICS: dict[str, tuple[str, bool]] = recorded_topics()
+PARAMETER_RETRY_S = 3.0   # a parameter request unanswered this long is sent again
 GATE_TOPIC = 'joint_states'   # subscribed last: the plant starts once it has this subscriber
 
 
@@ -73,6 +74,8 @@ class RecorderNode(Node):
         self._stepped = [self.resolve_topic_name(rel) for rel in self._complete_on]
         self._parameter_nodes = [n.strip() for n in self.params.parameter_nodes.split(',') if n.strip()]
         self.snapshot_written = False
+        self._param_clients: dict[str, Any] = {}
+        self._param_sent: dict[str, float] = {}
         # last: every parameter is valid, so a refused recorder leaves no file behind
         self.writer = BagWriter(self.params.bag_dir, overwrite=self.params.overwrite)   # may raise BagExistsError
         for rel in TOPICS:
@@ -149,13 +152,21 @@ class RecorderNode(Node):
         return all(len(self.steps_seen.get(t, ())) >= n for t in self._stepped)
 
     def request_parameters(self) -> None:
+        """Ask each node for its parameters (one client per node; a request unanswered for
+        PARAMETER_RETRY_S is sent again: a stopped or slow peer may have missed it)."""
+        now = time.monotonic()
         for node in self._parameter_nodes:
             name = f'{self.ns}/{node}'
-            if name in self._param_requests or name in self.parameters:
+            if name in self.parameters:
                 continue
-            client = AsyncParameterClient(self, name)
+            sent = self._param_sent.get(name)
+            if name in self._param_requests and sent is not None and now - sent < PARAMETER_RETRY_S:
+                continue
+            client = self._param_clients.get(name) or self._param_clients.setdefault(
+                name, AsyncParameterClient(self, name))
             if client.services_are_ready():
                 self._param_requests[name] = (client, client.list_parameters([], 0), None)
+                self._param_sent[name] = now
 
     def collect_parameters(self) -> None:
         for name, (client, listing, values) in list(self._param_requests.items()):
