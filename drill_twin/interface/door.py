@@ -42,6 +42,11 @@ class Door:
         self.counts = counts           # shared by a node's doors: (topic, reason) -> refused/clamped samples
         self.name = name or topic.name
         self.last_problem = ''
+        # the common case, one signal in the twin's own layout, in a few operations
+        self.layout = self.decode.layout
+        self.single = len(signals) == 1
+        self.i0 = self.decode.index[0] if signals else 0
+        self.b0 = bounds[0] if bounds else 0.0
 
     def _refuse(self, reason: str, problem: str) -> None:
         self.counts[(self.name, reason)] += 1
@@ -49,6 +54,17 @@ class Door:
 
     def admit(self, data: bytes, step_ok: Callable[[int], bool]) -> tuple[int, tuple] | None:
         """(step, values) of an acceptable sample, or None (counted) for one that is not."""
+        if self.single:
+            fast = self.layout.decode(data)
+            if fast is not None:
+                v, b, sec, period = fast[self.i0], self.b0, fast[0], self.period_ns
+                if -b <= v <= b and sec >= 0:
+                    k = (sec * 1_000_000_000 + fast[1] + period // 2) // period
+                    if step_ok(k):
+                        return k, (v,)
+        return self._admit(data, step_ok)   # every other case, and every refusal with its reason
+
+    def _admit(self, data: bytes, step_ok: Callable[[int], bool]) -> tuple[int, tuple] | None:
         try:
             fields = self.decode(data)
         except WireError as exc:
