@@ -6,10 +6,8 @@ from __future__ import annotations
 import time
 from typing import Callable
 
-from sensor_msgs.msg import JointState
-
 from ..interface.door import LOCKSTEP_AHEAD
-from .runtime import EXIT_TIMEOUT, NodeExit
+from .runtime import EXIT_TIMEOUT, NodeExit, take_unread
 
 POLL_AFTER_S = 0.2   # lockstep: a wait longer than this reads the subscriptions directly
 
@@ -63,14 +61,5 @@ class LockstepStepping:
                 f"{', '.join(self.missing_topics())}"))
 
     def take_waiting_samples(self) -> None:
-        """Take what the subscriptions hold without the executor's notice. Under a flood of foreign
-        messages rclpy's EventsExecutor was seen to leave a sample unread (lockstep then stalls);
-        a lockstep node that waits longer than POLL_AFTER_S reads its subscriptions directly."""
-        for sub, callback in self._takers:
-            while True:
-                with sub.handle:
-                    taken = sub.handle.take_message(JointState, True)
-                if taken is None:
-                    break
-                self.polled += 1
-                callback(taken[0])
+        """A lockstep node that waits longer than POLL_AFTER_S reads its subscriptions directly."""
+        self.polled += take_unread(self._takers)

@@ -25,7 +25,7 @@ from ..interface.topics import CLOCK_TYPE, recorded_topics
 from ..wire import JointStateLayout
 from . import qos
 from .params import ParameterBinding
-from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run
+from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run, take_unread
 
 # topic (relative to the namespace) -> (type name, carries a step stamp): from the wiring
 TOPICS: dict[str, tuple[str, bool]] = recorded_topics()
@@ -74,6 +74,8 @@ class RecorderNode(Node):
         self._stepped = [self.resolve_topic_name(rel) for rel in self._complete_on]
         self._parameter_nodes = [n.strip() for n in self.params.parameter_nodes.split(',') if n.strip()]
         self.snapshot_written = False
+        self.takers: list[tuple[Any, type, Any]] = []   # (subscription, type, callback): see take_unread
+        self.last_message = time.monotonic()
         self._param_clients: dict[str, Any] = {}
         self._param_sent: dict[str, float] = {}
         # last: every parameter is valid, so a refused recorder leaves no file behind
@@ -93,9 +95,11 @@ class RecorderNode(Node):
 
         def on_message(data: bytes) -> None:
             # the EventsExecutor cannot pass message info (source timestamps): the receive time is read here
+            self.last_message = time.monotonic()
             self.record(topic, type_name, stepped, data, time.time_ns())
 
-        self.create_subscription(msg_type, rel, on_message, qos.OBSERVER, raw=True)
+        sub = self.create_subscription(msg_type, rel, on_message, qos.OBSERVER, raw=True)
+        self.takers.append((sub, msg_type, on_message))
         self.subscribed.add(rel)
 
     def maybe_open_gate(self) -> None:
@@ -217,6 +221,8 @@ def _record(rt: Runtime) -> int:
                 node.collect_parameters()
                 node.write_snapshot_early()
                 node.maybe_open_gate()
+                if now - node.last_message > 0.2:   # nothing for a while: anything left unread?
+                    take_unread(node.takers)
         end = time.monotonic() + 1.0   # parameters still on their way
         while node._param_requests and time.monotonic() < end and not rt.stopped():
             rt.spin(0.05)

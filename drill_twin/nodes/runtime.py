@@ -46,6 +46,23 @@ def wants_help(argv: Sequence[str]) -> bool:
     return '-h' in own or '--help' in own
 
 
+def take_unread(subscriptions: Sequence[tuple[Any, type, Callable[[Any], None]]]) -> int:
+    """Take, and hand to its callback, every message a (raw) subscription holds that the executor has
+    not delivered; returns how many. rclpy's EventsExecutor was seen to leave samples unread under
+    bursts (a flood of foreign messages, a recorder resuming from SIGSTOP), so a node that waits for
+    samples calls this when nothing has arrived for a while."""
+    taken_count = 0
+    for sub, msg_type, callback in subscriptions:
+        while True:
+            with sub.handle:
+                taken = sub.handle.take_message(msg_type, True)
+            if taken is None:
+                break
+            taken_count += 1
+            callback(taken[0])
+    return taken_count
+
+
 class Runtime:
     """What a body gets: ``stopped()`` (a SIGINT/SIGTERM arrived), an ``executor``, ``spin(timeout)``,
     and ``adopt(node)`` (spun by the executor, destroyed at shutdown)."""

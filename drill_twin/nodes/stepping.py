@@ -83,7 +83,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         self._misses_pub = None
         self._reported_misses = -1
         self.door_counts: Counter = Counter()   # (topic, reason) -> samples refused or clamped
-        self._takers: list[tuple[Any, Callable[[bytes], None]]] = []   # (subscription, its callback)
+        self._takers: list[tuple[Any, type, Callable[[bytes], None]]] = []   # (subscription, type, callback)
         self.polled = 0
 
     # --- set-up helpers for subclasses
@@ -119,7 +119,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
             self.bus.subscribe(port.topic, on_local)
         else:
             sub = self.create_subscription(JointState, topic.name, on_message, self.qos, raw=True)
-            self._takers.append((sub, on_message))
+            self._takers.append((sub, JointState, on_message))
         self.inputs.append(port)
         return port
 
