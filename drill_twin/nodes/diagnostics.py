@@ -17,6 +17,7 @@ class InputDiagnostics:
         self.node = node
         self.pub = node.create_publisher(DiagnosticArray, TOPIC, qos.COMMAND)
         self.last_refused = 0
+        self.publish()   # the first publication loads what it needs now, before a realtime clock starts
 
     def status(self) -> DiagnosticStatus:
         node = self.node
