@@ -65,9 +65,11 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
     ``one_process`` runs the nodes composed in one process (the ``twin`` executable)."""
     if bag_dir is not None:
         prepare_bag_dir_check(bag_dir, overwrite)
-    # every output waits for the recorder; joint_states also for the monitor here
-    records = with_timing(records, duration_s=scenario.duration_s, observers=int(bag_dir is not None))
-    records = gated_records(records, 1 + (bag_dir is not None))
+    # every output waits for the user's observers (``observers``) and the recorder; joint_states also
+    # for the monitor here
+    observers = records[TWIN.clock_source][TimingParams].observers + int(bag_dir is not None)
+    records = with_timing(records, duration_s=scenario.duration_s, observers=observers)
+    records = gated_records(records, 1 + observers)
     timing: TimingParams = records[TWIN.clock_source][TimingParams]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
@@ -101,9 +103,13 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
     try:
         code = supervisor.run()
         if code == 0:
-            waited = time.monotonic() + 2.0   # the nodes waited for acknowledgements; take the last messages
-            while monitor.newest < last_step and time.monotonic() < waited:
+            # the nodes waited for acknowledgements; take the last messages while they keep coming
+            # (this process may lag behind a loaded machine), until 2 s pass without one
+            seen, quiet_until = len(monitor.arrivals), time.monotonic() + 2.0
+            while len(monitor.rows) <= last_step and time.monotonic() < quiet_until:
                 monitor.spin(0.05)
+                if len(monitor.arrivals) > seen:
+                    seen, quiet_until = len(monitor.arrivals), time.monotonic() + 2.0
     finally:
         wall = time.monotonic() - t0
         samples = monitor.samples()

@@ -14,13 +14,15 @@ import numpy as np
 import pytest
 
 from conftest import BIN, ROOT
-from drill_twin.core.config import load_scenario, resolve
+from drill_twin.core.config import load_scenario, resolve, with_timing
 from drill_twin.core.wiring import TWIN
+from drill_twin.interface.qos import OBSERVER as OBSERVER_QOS
 from drill_twin.launcher import run_scenario
 from drill_twin.wire import encode_joint_state
 
 REFERENCE = np.load(ROOT / 'test' / 'fixtures' / 'reference_100hz.npz')
 SIGNALS = [str(s) for s in REFERENCE['signals']]
+REASONS = {'malformed', 'non_finite', 'stamp'}
 JS_COLUMNS = [SIGNALS.index(s) for s in ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')]
 
 
@@ -37,8 +39,18 @@ def garbage(topic, k: int) -> list[bytes]:
             encode_joint_state(-100, 0, '', list(topic.joints), *fields(1e308))]
 
 
+def refused(diagnostics: dict[str, dict[str, str]], name: str) -> set[str]:
+    """The refusal reasons counted (> 0) on /diagnostics by twin node ``name``."""
+    values = diagnostics.get(f'/drill/{name}', {})
+    return {k.split()[-1] for k, v in values.items()
+            if k.split()[-1] in ('malformed', 'non_finite', 'stamp') and int(v) > 0}
+
+
 class Flooder(threading.Thread):
-    """A hostile node in this process: garbage on every twin topic, and /diagnostics collected."""
+    """A hostile node in this process: garbage on every twin topic, and /diagnostics collected. It
+    is the run's observer (``observers: 1``): it subscribes to every twin topic, which lets the run
+    start, only once every twin node has reported refusing all three kinds of garbage, so the
+    garbage provably reached every node and the whole run is stepped under the flood."""
 
     def __init__(self, pause_s: float = 0.02) -> None:
         super().__init__(daemon=True)
@@ -46,11 +58,13 @@ class Flooder(threading.Thread):
         self.stop = threading.Event()
         self.ready = threading.Event()
         self.sent = 0
+        self.observing_at = -1   # messages sent when the flooder began to observe (let the run start)
         self.diagnostics: dict[str, dict[str, str]] = {}
 
     def run(self) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
+        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
         from drill_twin.nodes import qos
@@ -68,7 +82,14 @@ class Flooder(threading.Thread):
         executor.add_node(node)
         self.ready.set()
         k = 0
+        observing = []
         while not self.stop.is_set():
+            if not observing and all(refused(self.diagnostics, n) == REASONS for n in TWIN.names):
+                self.observing_at = self.sent
+                keep_last = qos.profile(replace(OBSERVER_QOS, history='keep_last', depth=1))
+                observing = [node.create_subscription(JointState, t.name, lambda m: None, keep_last)
+                             for t in TWIN.topics]
+                observing.append(node.create_subscription(Clock, '/clock', lambda m: None, keep_last))
             for topic, pub in pubs:
                 for data in garbage(topic, k):
                     pub.publish(data)
@@ -89,19 +110,17 @@ def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_pa
     flood.start()
     assert flood.ready.wait(30)
     try:
-        result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run', bag_dir=tmp_path / 'bag')
+        records = with_timing(resolve(None, scenario), observers=1)   # the flooder
+        result = run_scenario(scenario, records, tmp_path / 'run', bag_dir=tmp_path / 'bag')
     finally:
         flood.stop.set()
         flood.join(30)
-    assert result.exit_code == 0, result.messages
-    assert flood.sent > 1000
+    assert result.exit_code == 0, (result.messages, flood.diagnostics)
+    assert flood.sent > flood.observing_at + 100    # the flood went on during the run
     ref = np.ascontiguousarray(REFERENCE['paper_pi_compensation'][:2001][:, JS_COLUMNS])
     assert result.samples[:, 1:].tobytes() == ref.tobytes()          # bit for bit as without the flood
-    refused = {node: {k: int(v) for k, v in values.items() if k.split()[-1] in ('malformed', 'non_finite', 'stamp')}
-               for node, values in flood.diagnostics.items()}
     for name in TWIN.names:
-        counts = refused.get(f'/drill/{name}', {})
-        assert {k.split()[-1] for k, v in counts.items() if v > 0} == {'malformed', 'non_finite', 'stamp'}, name
+        assert refused(flood.diagnostics, name) == REASONS, name
     for log in (tmp_path / 'run').glob('*.log'):
         assert 'Traceback' not in log.read_text(), log
 

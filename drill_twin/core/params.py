@@ -46,7 +46,8 @@ class TimingParams:
     startup_timeout_s: float = param(30.0, 's', 'lockstep: longest wall-time wait for the first inputs',
                                   'chosen', min=0.1, max=3600.0)
     observers: int = param(0, '-', 'hold step 0 until every output topic has this many subscribers beyond the '
-                        "twin's own (a recorder: 1), so that observers see a run from its first sample",
+                        "twin's own (your observer nodes; the launcher adds 1 for its recorder), so that "
+                        'observers see a run from its first sample',
                         'chosen', min=0, max=1000)
     stamp_window_s: float = param(1.0, 's', "realtime: an input stamped further than this from the node's own "
                                   'step is refused (and counted on /diagnostics)', 'chosen', min=0.0, max=3600.0)

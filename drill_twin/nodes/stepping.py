@@ -229,6 +229,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
             self.first_step_wall = self.last_progress
         if self.last_step is not None and self.step > self.last_step:
             self.finished = True
+            self.diagnostics.publish()   # the run's final input health
             loop = self.last_progress - self.first_step_wall
             misses = sum(p.misses for p in self.inputs)
             self.get_logger().info(
