@@ -7,6 +7,7 @@ from typing import Any
 
 import yaml
 
+from .bag.reader import BagError
 from .bag.writer import prepare_bag_dir_check
 from .core.config import ros_parameter_file, with_timing
 from .core.params import TimingParams
@@ -20,7 +21,7 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     """Feed a recorded run's joint_states into a live friction_compensator and controller (lockstep)
     and record what they answer into ``out_bag``. The two nodes start from the parameters recorded in
     the bag, changed by ``sets`` ({node: {parameter: value}}). Returns (exit code, messages)."""
-    from .bag.reader import BagError, open_bag
+    from .bag.reader import open_bag
     from .core.config import records_for
     prepare_bag_dir_check(out_bag, overwrite)
     recorded = open_bag(bag)
@@ -73,6 +74,10 @@ def _parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
     try:
         info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
         text = (info.get('custom_data') or {}).get('drill_twin.parameters', '')
-        return {n: v.get('ros__parameters', {}) for n, v in (yaml.safe_load(text) or {}).items()}
-    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
-        return {}
+        snapshot = {n: v.get('ros__parameters', {}) for n, v in (yaml.safe_load(text) or {}).items()}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+        raise BagError(f'{meta}: no readable parameter snapshot ({type(exc).__name__})') from None
+    if not snapshot:   # re-driving with default parameters would silently answer another question
+        raise BagError(f"{meta}: no parameter snapshot (custom_data 'drill_twin.parameters'); a bag recorded by "
+                       'drill_twin holds one, and `drill-twin repair` restores it from the MCAP file')
+    return snapshot

@@ -89,3 +89,16 @@ def test_topic_of_unknown_type(tmp_path):
 def test_repair_of_a_directory_without_mcap(tmp_path):
     (tmp_path / 'x').mkdir()
     assert_one_line_error(cli('repair', str(tmp_path / 'x')), tmp_path / 'x', 'no .mcap')
+
+
+@pytest.mark.parametrize('verb', ['analyze', 'export', 'redrive'])
+def test_binary_metadata(bag, verb):
+    meta = bag / 'metadata.yaml'
+    meta.write_bytes(bytes(range(256)) * 8)
+    assert_one_line_error(cli(verb, str(bag)), meta, 'not a rosbag2 metadata file')
+
+
+def test_redrive_refuses_a_bag_without_parameter_snapshot(bag):
+    """A bag without drill_twin's parameter snapshot (e.g. from `ros2 bag record`) is refused rather
+    than re-driven with default parameters."""
+    assert_one_line_error(cli('redrive', str(bag)), bag / 'metadata.yaml', 'no parameter snapshot', 'repair')

@@ -132,7 +132,7 @@ def _files_from_metadata(meta: Path) -> list[Path]:
         files = [meta.parent / Path(p).name for p in info['relative_file_paths']]
     except BagError:
         raise
-    except (yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
         raise BagError(f'{meta}: not a rosbag2 metadata file ({_why(exc)})') from None
     missing = [str(f) for f in files if not f.exists()]
     if missing:
