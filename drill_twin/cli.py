@@ -5,6 +5,7 @@
     drill-twin paper                      # the paper's experiments, four processes each
     drill-twin analyze BAG | compare BAG BAG... | export BAG | repair BAG
     drill-twin benchmark [--quick]        # real-time factors, bag reading speed
+    drill-twin soak [--runs 20] [--hogs 2]   # recorded runs beside CPU hogs: every bag complete?
 
 SCENARIO is a scenario file or the name of one shipped in ``scenarios/``. Exit codes: 0 done,
 1 the run failed, 2 bad input (file, parameter), 3 a lockstep time-out, 130 interrupted.
@@ -17,7 +18,7 @@ from typing import Sequence
 
 from .bag.reader import BagError
 from .bag.writer import BagExistsError
-from .commands import (cmd_analyze, cmd_benchmark, cmd_compare, cmd_export, cmd_monolithic, cmd_paper,
+from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_export, cmd_monolithic, cmd_paper,
                        cmd_redrive, cmd_repair, cmd_report, cmd_run)
 from .core.config import ConfigError
 from .core.twin import NonFiniteStateError
@@ -93,6 +94,12 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser('benchmark', help='measure real-time factors')
     b.add_argument('--quick', action='store_true', help='fewer repeats')
     b.set_defaults(func=cmd_benchmark)
+    so = sub.add_parser('soak', help='recorded lockstep runs beside CPU hogs: is every bag complete?')
+    so.add_argument('--runs', type=int, default=20, help='how many runs (default 20)')
+    so.add_argument('--hogs', type=int, default=2, help='busy-loop processes beside them (default 2)')
+    so.add_argument('--duration', type=float, default=30.0, help='simulated seconds per run (default 30)')
+    so.add_argument('--keep', help='keep the runs (bags, logs) in this directory')
+    so.set_defaults(func=cmd_soak)
     return p
 
 

@@ -197,3 +197,11 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
     return bench_main(quick=args.quick)
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    from .soak import main as soak_main
+    if args.runs < 1 or args.hogs < 0 or not 0 < args.duration <= 3600:
+        print('drill-twin soak: --runs >= 1, --hogs >= 0 and 0 < --duration <= 3600 expected', file=sys.stderr)
+        return 2
+    return soak_main(args.runs, args.hogs, args.duration, Path(args.keep) if args.keep else None)

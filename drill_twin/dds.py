@@ -1,29 +1,58 @@
 """The DDS environment every drill_twin process sets before it creates a ROS context.
 
-- ``FASTRTPS_DEFAULT_PROFILES_FILE``: drill_twin's Fast DDS profile (``fastdds_profile.xml``: 50 ms
-  heartbeats, unlimited keep-all histories), unless the user names a profile file of their own.
-- ``ROS_AUTOMATIC_DISCOVERY_RANGE``: ``LOCALHOST`` unless the user sets it (``SUBNET`` to reach other
-  machines): a twin on one machine stays on that machine.
+- Discovery range: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless the user sets another
+  (``SUBNET`` to reach other machines): a twin on one machine stays on that machine.
+- ``FASTRTPS_DEFAULT_PROFILES_FILE``: drill_twin's Fast DDS profile (``fastdds_profile.xml``: UDP only,
+  50 ms heartbeats, unlimited keep-all histories; see the file for why), unless the user names a profile
+  of their own. On LOCALHOST the profile itself keeps everything on 127.0.0.1, and Fast DDS is told
+  ``SYSTEM_DEFAULT`` (rmw_fastrtps's LOCALHOST mode would add shared memory back); on any other range the
+  same profile without its localhost-only parts is used (written to drill_twin's cache).
+  ``ros2`` tools with the stock settings (SUBNET or LOCALHOST) still discover the twin.
 
 Child processes started by the launcher inherit both. ROS-free: only the environment is touched.
 """
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import MutableMapping
 
-PROFILE = Path(__file__).with_name('fastdds_profile.xml')
-DEFAULTS = {
-    'FASTRTPS_DEFAULT_PROFILES_FILE': str(PROFILE),
-    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-}
+from .core.cache import cache_dir
+
+PROFILE = Path(__file__).with_name('fastdds_profile.xml')   # localhost only
+RANGE, PROFILES = 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE'
+_LOCALHOST_ONLY = re.compile(r'\n\s*<!-- localhost-only -->.*?<!-- /localhost-only -->', re.S)
+
+
+def _all_interfaces() -> Path:
+    return cache_dir('dds') / 'fastdds_profile_all_interfaces.xml'
+
+
+def profile_for(discovery_range: str) -> Path:
+    """drill_twin's Fast DDS profile for ``discovery_range``: the shipped one on LOCALHOST, else the
+    same without its localhost-only parts."""
+    if discovery_range == 'LOCALHOST':
+        return PROFILE
+    text = _LOCALHOST_ONLY.sub('', PROFILE.read_text())
+    path = _all_interfaces()
+    if not path.exists() or path.read_text() != text:
+        tmp = path.with_suffix(f'.{os.getpid()}.tmp')
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    return path
 
 
 def configure(env: MutableMapping[str, str] | None = None) -> MutableMapping[str, str]:
-    """Fill in drill_twin's DDS defaults where ``env`` (default: this process's) has none; returns it."""
+    """Fill in drill_twin's DDS defaults where ``env`` (default: this process's) has none, or redo
+    them for the range it asks for now; returns it. Idempotent."""
     env = os.environ if env is None else env
-    for key, value in DEFAULTS.items():
-        if not env.get(key):
-            env[key] = value
+    profile, wanted = env.get(PROFILES), env.get(RANGE) or 'LOCALHOST'
+    if profile == str(PROFILE) and wanted == 'SYSTEM_DEFAULT':
+        wanted = 'LOCALHOST'   # as this function set it
+    if profile and profile not in (str(PROFILE), str(_all_interfaces())):
+        env[RANGE] = wanted    # the user's own profile: Fast DDS as rmw_fastrtps sets it up
+        return env
+    env[PROFILES] = str(profile_for(wanted))
+    env[RANGE] = 'SYSTEM_DEFAULT' if wanted == 'LOCALHOST' else wanted   # the profile keeps it local
     return env

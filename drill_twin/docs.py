@@ -48,8 +48,8 @@ def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
             spec = spec_of(c.record, c.field)
             lines.append(f'| `/{namespace}/{c.topic}` | std_msgs/Float64 | operator → {name} | '
                          f'{c.description}; allowed {spec.allowed()} |')
-    lines.append(f'| `{CLOCK}` | rosgraph_msgs/Clock | {wiring.clock_source} (lockstep only) | '
-                 'simulation time of each step |')
+    lines.append(f'| `/{namespace}/{CLOCK}` | rosgraph_msgs/Clock | {wiring.clock_source} (lockstep only) | '
+                 'simulation time of each step (a sim-time node: `-r /clock:=/' + namespace + '/clock`) |')
     lines.append(f'| `/{namespace}/<node>/{INPUT_MISSES}` | std_msgs/UInt64 | each node (realtime only) | '
                  'inputs held for lack of a fresh sample, total (also logged) |')
     return '\n'.join(lines)

@@ -12,6 +12,7 @@ from .bag.writer import prepare_bag_dir_check
 from .core.config import ros_parameter_file, with_timing
 from .core.params import TimingParams
 from .core.wiring import TWIN
+from .interface.topics import CLOCK
 from .launcher import node_command
 from .supervisor import Supervisor
 
@@ -44,15 +45,15 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
     params = ros_parameter_file(records, namespace)
-    clock = '/clock' in recorded.topics
+    clock = recorded.find('/' + CLOCK) is not None
     params[f'/{namespace}/recorder'] = {'ros__parameters': {
         **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
         'complete_topics': ','.join([source_topic.name, *(t.name for n in nodes for t in TWIN.published_by(n))]
-                                    + (['/clock'] if clock else [])),
+                                    + ([CLOCK] if clock else [])),
         'parameter_nodes': ','.join(nodes)}}
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     readers = sum(n in nodes for n in TWIN.subscribers(source_topic)) + 1   # + the recorder
-    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + (['/clock:1'] if clock else [])
+    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + ([f'/{namespace}/{CLOCK}:1'] if clock else [])
     commands = [(n, node_command(n, params_file, namespace)) for n in (*nodes, 'recorder')]
     commands.append(('replay', node_command('replay', params_file, namespace)[:1]
                      + [str(bag), '--redrive', '--wait-for', *waits]))

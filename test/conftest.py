@@ -27,7 +27,8 @@ def ros_domain(monkeypatch: pytest.MonkeyPatch) -> int:
     """A fresh ROS_DOMAIN_ID with localhost-only discovery, for this process and its children."""
     domain = next_domain()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    for key, value in dds.configure({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}).items():
+        monkeypatch.setenv(key, value)   # drill_twin's localhost profile, as every drill_twin process sets it
     return domain
 
 

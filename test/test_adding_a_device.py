@@ -101,7 +101,7 @@ def test_the_new_device_runs_as_a_node_and_equals_the_monolithic_loop(rclpy_cont
     # an observer on every output (the nodes hold step 0 for it: observers:=1)
     for topic in WIRING.topics:
         node.create_subscription(JointState, topic.name, lambda _m: None, qos.OBSERVER)
-    node.create_subscription(Clock, '/clock', lambda _m: None, qos.OBSERVER)
+    node.create_subscription(Clock, '/drill/clock', lambda _m: None, qos.OBSERVER)
     got: dict[str, dict[int, float]] = {'joint_states': {}, 'bit_speed_filtered': {}, 'torque_command': {}}
     for topic, index in (('joint_states', 1), ('bit_speed_filtered', 0), ('torque_command', 0)):
         def keep(msg, topic=topic, index=index):

@@ -29,7 +29,7 @@ from drill_twin.wire import encode_clock
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 QOS = [qos_profile('keep_last', 2000, 'reliable', 'transient_local')]
 STEPPED = ('/drill/joint_states', '/drill/friction_estimate', '/drill/torque_command', '/drill/top_drive/state',
-           '/drill/top_drive/armature', '/clock')
+           '/drill/top_drive/armature', '/drill/clock')
 
 
 def read_with_rosbags(path: Path) -> tuple[dict[str, int], dict[str, list]]:

@@ -1,6 +1,6 @@
 """The twin under hostile input and faults, live: a flood of garbage on every input topic during a
-lockstep run changes nothing and is counted on /diagnostics; a recorder stopped for 3 s loses
-nothing; a dead controller in realtime is reported and the drive's torque ramps to zero."""
+lockstep run changes nothing and is counted on /diagnostics; any node or the recorder stopped for 3 s
+loses nothing; a dead controller in realtime is reported and the drive's torque ramps to zero."""
 from __future__ import annotations
 
 import os
@@ -52,9 +52,12 @@ class Flooder(threading.Thread):
     start, only once every twin node has reported refusing all three kinds of garbage, so the
     garbage provably reached every node and the whole run is stepped under the flood."""
 
-    def __init__(self, pause_s: float = 0.02) -> None:
+    def __init__(self, pause_s: float = 0.02, gate: bool = True) -> None:
         super().__init__(daemon=True)
         self.pause_s = pause_s   # 25 messages a round: ~1000 a second
+        self.gate = gate         # observe (let a lockstep run start) once every node refused garbage
+        self.flooding = threading.Event()
+        self.flooding.set()
         self.stop = threading.Event()
         self.ready = threading.Event()
         self.sent = 0
@@ -84,13 +87,13 @@ class Flooder(threading.Thread):
         k = 0
         observing = []
         while not self.stop.is_set():
-            if not observing and all(refused(self.diagnostics, n) == REASONS for n in TWIN.names):
+            if self.gate and not observing and all(refused(self.diagnostics, n) == REASONS for n in TWIN.names):
                 self.observing_at = self.sent
                 keep_last = qos.profile(replace(OBSERVER_QOS, history='keep_last', depth=1))
                 observing = [node.create_subscription(JointState, t.name, lambda m: None, keep_last)
                              for t in TWIN.topics]
-                observing.append(node.create_subscription(Clock, '/clock', lambda m: None, keep_last))
-            for topic, pub in pubs:
+                observing.append(node.create_subscription(Clock, 'clock', lambda m: None, keep_last))
+            for topic, pub in pubs if self.flooding.is_set() else ():
                 for data in garbage(topic, k):
                     pub.publish(data)
                     self.sent += 1
@@ -125,6 +128,45 @@ def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_pa
         assert 'Traceback' not in log.read_text(), log
 
 
+def test_a_flood_during_a_realtime_run_is_refused_and_leaves_the_bit_speed_alone(tmp_path, ros_domain):
+    """Realtime, 20 s: garbage on every input topic from 4 s to 9 s of wall time. No node fails, every
+    sample stays finite, every node counts all three kinds of refusal, and from 12 s on the bit speed
+    is within 1 % of the undisturbed (monolithic) run's on average."""
+    scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=20.0)
+    flood = Flooder(gate=False)
+    flood.flooding.clear()
+    flood.start()
+    assert flood.ready.wait(30)
+
+    def window() -> None:
+        time.sleep(4.0)
+        flood.flooding.set()
+        time.sleep(5.0)
+        flood.flooding.clear()
+
+    threading.Thread(target=window, daemon=True).start()
+    try:
+        records = with_timing(resolve(None, scenario), clock_mode='realtime')
+        result = run_scenario(scenario, records, tmp_path / 'run')
+    finally:
+        flood.stop.set()
+        flood.join(30)
+    assert result.exit_code == 0, result.messages
+    assert flood.sent > 2000
+    for name in TWIN.names:
+        assert refused(flood.diagnostics, name) == REASONS, name
+    steps = result.samples[:, 0].astype(int)
+    assert np.isfinite(result.samples).all()
+    omega1 = REFERENCE['paper_pi_compensation'][:, SIGNALS.index('omega1')]
+    after = steps >= 1200
+    assert after.sum() > 700, 'the monitor saw too little of the run'
+    got = result.samples[after, 1 + JS_COLUMNS.index(SIGNALS.index('omega1'))]
+    want = omega1[steps[after]]
+    # a realtime run holds an input now and then (jitter), so it follows the undisturbed run closely but
+    # not bit for bit: its mean bit speed over 12-20 s within 1 % of the undisturbed run's (10 rad/s)
+    assert abs(got.mean() - want.mean()) < 0.01 * 10.0, (got.mean(), want.mean(), np.abs(got - want).max())
+
+
 def _pids_with(marker: str, exe: str) -> list[int]:
     out = []
     for d in Path('/proc').iterdir():
@@ -138,20 +180,20 @@ def _pids_with(marker: str, exe: str) -> list[int]:
     return out
 
 
-@pytest.mark.skipif(os.environ.get('DRILL_TWIN_KNOWN_FAILURES') != '1', reason=(
-    'known defect, not yet fixed: beside two CPU hogs the resumed recorder ended with 16 957 of ~21 000 '
-    'messages (1 run in 3); run with DRILL_TWIN_KNOWN_FAILURES=1'))
-def test_a_recorder_stopped_for_3_s_loses_nothing(tmp_path, ros_domain):
+@pytest.mark.parametrize('exe', ['recorder', *TWIN.names])
+def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
+    """SIGSTOP of any node or the recorder for 3 s mid-run (lockstep): the run completes bit-identical and
+    the bag is complete."""
     scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=30.0)
     bag = tmp_path / 'bag'
     stopped = []
 
-    def pause_the_recorder() -> None:   # mid-run: once the bag holds a few thousand messages
+    def pause() -> None:   # mid-run: once the bag holds a few thousand messages
         end = time.monotonic() + 60
         mcap = bag / 'bag_0.mcap'
         while time.monotonic() < end and not (mcap.exists() and mcap.stat().st_size > 1_000_000):
             time.sleep(0.02)
-        pids = _pids_with(str(tmp_path / 'run'), 'recorder')
+        pids = _pids_with(str(tmp_path / 'run'), exe)
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
             stopped.append(pid)
@@ -159,11 +201,12 @@ def test_a_recorder_stopped_for_3_s_loses_nothing(tmp_path, ros_domain):
         for pid in pids:
             os.kill(pid, signal.SIGCONT)
 
-    t = threading.Thread(target=pause_the_recorder, daemon=True)
+    t = threading.Thread(target=pause, daemon=True)
     t.start()
     result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run', bag_dir=bag)
     t.join(30)
-    assert stopped, 'the recorder was never paused'
+    assert stopped, f'{exe} was never paused'
+    assert result.wall_s > 3.0, 'the pause was not inside the run'
     assert result.exit_code == 0, result.messages
     from rosbags.highlevel import AnyReader
     with AnyReader([bag]) as reader:
@@ -182,7 +225,11 @@ def test_a_recorder_stopped_for_3_s_loses_nothing(tmp_path, ros_domain):
     assert got.tobytes() == np.ascontiguousarray(ref).tobytes()
 
 
-def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_domain):
+@pytest.mark.parametrize('victim', TWIN.names)
+def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_domain, victim):
+    """Realtime: SIGKILL one node. Every node that subscribes to it reports the dead input on
+    /diagnostics at once; a device without a safe state of its own falls silent, so the loss reaches
+    the top drive, which ramps its torque to zero at safe_torque_ramp (unless it was the victim)."""
     import subprocess
 
     import rclpy
@@ -191,6 +238,10 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
 
     from drill_twin.core.params import DriveParams
     from drill_twin.nodes import qos
+    victim_topics = {f'/drill/{t.name}' for t in TWIN.published_by(victim)}
+    late_report: dict[str, float] = {}
+    outs: dict[str, str] = {}
+    reporters = {n for t in TWIN.published_by(victim) for n in TWIN.subscribers(t)}
     procs = {n: subprocess.Popen([str(BIN / n)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
              for n in TWIN.names}
     context = rclpy.Context()
@@ -202,33 +253,40 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
         def on_torque(m) -> None:
             torque.append((time.monotonic(), m.effort[0]))
 
+        def on_diagnostics(m) -> None:
+            for st in m.status:
+                if st.level == DiagnosticStatus.ERROR and any(t in st.message for t in victim_topics):
+                    dead_at.setdefault(st.hardware_id.rsplit('/', 1)[-1], time.monotonic())
+
         node.create_subscription(JointState, '/drill/top_drive/state', on_torque, qos.OBSERVER)
-        dead_at = []
-        node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: dead_at.extend(
-            time.monotonic() for s in m.status if s.hardware_id == '/drill/top_drive'
-            and s.level == DiagnosticStatus.ERROR and 'torque_command' in s.message), qos.COMMAND)
+        dead_at: dict[str, float] = {}
+        node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, qos.COMMAND)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         end = time.monotonic() + 60
         while (not torque or abs(torque[-1][1]) < 3000.0) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         assert torque and abs(torque[-1][1]) >= 3000.0, 'the twin never got going'
-        procs['controller'].kill()
+        assert not dead_at, dead_at
+        procs[victim].kill()
         killed = time.monotonic()
         before = abs(torque[-1][1])
         ramp_s = before / DriveParams().safe_torque_ramp
         while time.monotonic() < killed + ramp_s + 3.0:
             executor.spin_once(timeout_sec=0.05)
-        assert dead_at and dead_at[0] - killed < 1.5      # reported on the next 1 Hz diagnostics
-        late = [abs(v) for t, v in torque if t > killed + ramp_s + 0.5]
-        assert late and max(late) < 1.0, f'torque {max(late) if late else None} N m after the ramp'
-        # a ramp, not a jump: from the kill on, T2 never falls by more than twice the ramp's step per tick
-        # (one top_drive/state message per tick of the drive; a lagging node catches up tick by tick)
-        after = [abs(v) for t, v in torque if t > killed]
-        drops = [a - b for a, b in zip(after, after[1:])]
-        ramp_step = DriveParams().safe_torque_ramp * 0.01
-        assert max(drops) <= 2.0 * ramp_step, f'largest drop {max(drops):.1f} N m a tick'
-        assert sum(1 for d in drops if d > 0.5 * ramp_step) >= 0.5 * before / ramp_step   # it ramps down
+        assert set(dead_at) >= reporters, dead_at
+        for name in reporters:   # dead after dead_after_steps (5) missed steps, published at once
+            late_report[name] = dead_at[name] - killed
+        if victim != 'top_drive':
+            late = [abs(v) for t, v in torque if t > killed + ramp_s + 0.5]
+            assert late and max(late) < 1.0, f'torque {max(late) if late else None} N m after the ramp'
+            # a ramp, not a jump: from the kill on, T2 never falls by more than twice the ramp's step per
+            # tick (one top_drive/state message per tick; a lagging node catches up tick by tick)
+            after = [abs(v) for t, v in torque if t > killed]
+            drops = [a - b for a, b in zip(after, after[1:])]
+            ramp_step = DriveParams().safe_torque_ramp * 0.01
+            assert max(drops) <= 2.0 * ramp_step, f'largest drop {max(drops):.1f} N m a tick'
+            assert sum(1 for d in drops if d > 0.5 * ramp_step) >= 0.5 * before / ramp_step   # it ramps down
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
@@ -241,8 +299,13 @@ def test_a_dead_controller_is_reported_and_the_drive_ramps_its_torque_to_zero(ro
             except subprocess.TimeoutExpired:
                 p.kill()
                 out, _ = p.communicate()
-            if name == 'top_drive':
-                assert 'is dead' in out, out
+            outs[name] = out
+    for name in reporters:   # dead after dead_after_steps (5) of its own steps without a fresh sample
+        assert any('is dead: no fresh sample for 5 steps' in ln and t in ln for ln in outs[name].splitlines()
+                   for t in victim_topics), outs[name]
+    # ... and on /diagnostics at once (50 ms after the kill, typically); the bound leaves room for this
+    # shared VM, which was seen to stall every process for ~2 s right after a SIGKILL (1 run in 5)
+    assert all(v < 5.0 for v in late_report.values()), late_report
 
 
 def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_parameters(tmp_path, ros_domain):

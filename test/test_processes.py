@@ -68,7 +68,13 @@ def test_realtime_run_keeps_its_rate(tmp_path, ros_domain):
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         assert sum(1 for _ in reader.messages()) == reader.message_count
-    assert counts['/drill/joint_states'] >= 500
+    # realtime keeps 1 s of history for a lagging subscriber: whatever a loaded recorder lost is named
+    import yaml
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    missing = yaml.safe_load(meta['custom_data']['drill_twin.missing_steps']) or {}
+    for topic in ('joint_states', 'torque_command', 'friction_estimate', 'top_drive/state'):
+        name = f'/drill/{topic}'
+        assert counts[name] + missing.get(name, 0) >= 501 and counts[name] >= 400, (counts, missing)
 
 
 def _start(cmd: list[str], **kw) -> subprocess.Popen:
@@ -247,4 +253,27 @@ def test_composed_twin_reproduces_the_monolithic_loop_and_is_recorded(tmp_path, 
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert all(counts[t] == 1001 for t in ('/drill/joint_states', '/drill/friction_estimate', '/drill/torque_command',
-                                           '/drill/top_drive/state', '/drill/top_drive/armature', '/clock'))
+                                           '/drill/top_drive/state', '/drill/top_drive/armature', '/drill/clock'))
+
+
+def test_two_lockstep_twins_in_two_namespaces_on_one_domain_never_mix(tmp_path, ros_domain):
+    """Each twin's clock lives in its namespace, so each recording holds only its own run: every
+    topic once per step."""
+    scen = {}
+    for name, setpoint in (('one', 10.0), ('two', 5.0)):
+        scen[name] = tmp_path / f'{name}.yaml'
+        scen[name].write_text(f'scenario:\n  name: {name}\n  duration_s: 5.0\n  clock_mode: lockstep\n'
+                              f'  setpoint: {{times: [0.0], values: [{setpoint}]}}\n')
+    runs = {name: subprocess.Popen([str(BIN / 'drill-twin'), 'run', str(scen[name]), '--namespace', name,
+                                    '--bag-dir', str(tmp_path / 'bags'), '--log-dir', str(tmp_path / 'logs')],
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            for name in scen}
+    for name, proc in runs.items():
+        out, _ = proc.communicate(timeout=240)
+        assert proc.returncode == 0, out
+    from rosbags.highlevel import AnyReader
+    for name in runs:
+        with AnyReader([tmp_path / 'bags' / name]) as reader:
+            counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts[f'/{name}/clock'] == 501 and counts[f'/{name}/joint_states'] == 501, counts
+        assert all(t.startswith(f'/{name}/') for t in counts), counts

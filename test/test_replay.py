@@ -74,7 +74,7 @@ def test_timed_replay_follows_the_recorded_clock(recorded, ros_domain):
     want = recorded_bytes(recorded, '/drill/joint_states')
     t0 = time.monotonic()
     got = listen({'js': '/drill/joint_states'}, [str(BIN / 'replay'), str(recorded), '--rate', '4.0',
-                                                   '--topics', '/drill/joint_states', '/clock',
+                                                   '--topics', '/drill/joint_states', '/drill/clock',
                                                    '--wait-for', '/drill/joint_states'], len(want))
     elapsed = time.monotonic() - t0
     assert got['js'] == want

@@ -25,6 +25,7 @@ CHUNK_SIZE = 768 * 1024
 FLUSH_WALL_S = 0.5       # a chunk is closed and written at least this often (wall time) ...
 FLUSH_LOG_NS = 1_000_000_000   # ... and every second of log time: a SIGKILL loses at most that
 PARAMETERS_KEY = 'drill_twin.parameters'   # custom_data / MCAP metadata: the nodes' parameters of the run
+MISSING_KEY = 'drill_twin.missing_steps'   # custom_data: YAML {topic: its steps not in the bag}
 
 
 class BagExistsError(FileExistsError):

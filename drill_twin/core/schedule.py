@@ -19,10 +19,10 @@ import importlib.util
 import inspect
 import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
+from .cache import cache_dir
 from .jit import JIT_ENABLED
 from .wiring import Wiring
 
@@ -89,17 +89,6 @@ def _fingerprint(device_refs: list[str], source: str) -> str:
     return h.hexdigest()[:20]
 
 
-def _cache_dir() -> Path:
-    base = os.environ.get('DRILL_TWIN_CACHE') or os.path.join(
-        os.environ.get('XDG_CACHE_HOME') or os.path.expanduser('~/.cache'), 'drill_twin')
-    path = Path(base) / 'loops'
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-    except OSError:
-        return Path(tempfile.mkdtemp(prefix='drill_twin_loops_'))
-
-
 def compiled_loop(wiring: Wiring) -> Callable[..., int]:
     """The loop for ``wiring``, compiled by numba (or plain Python with DRILL_TWIN_NO_JIT=1)."""
     known = _BY_WIRING.get(id(wiring))
@@ -134,7 +123,7 @@ def _compiled(source: str, key: str, name: str) -> Callable[..., Any]:
     if key in _LOOPS:
         return _LOOPS[key]
     module_name = f'drill_twin_{name}_{key}'
-    path = _cache_dir() / f'{module_name}.py'
+    path = cache_dir('loops') / f'{module_name}.py'
     if not path.exists() or path.read_text() != source:
         tmp = path.with_suffix(f'.{os.getpid()}.tmp')
         tmp.write_text(source)

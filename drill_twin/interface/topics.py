@@ -13,7 +13,7 @@ from ..core.wiring import TWIN, Topic, Wiring
 from ..wire import JointStateLayout, WireError, decode_joint_state
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
-CLOCK = '/clock'
+CLOCK = 'clock'   # inside the twin's namespace (/drill/clock): two lockstep twins never mix
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 FLOAT64 = 'std_msgs/msg/Float64'
 UINT64 = 'std_msgs/msg/UInt64'
@@ -64,7 +64,7 @@ def decode(topic: Topic, data: bytes, signals: tuple[str, ...] | None = None) ->
 
 
 def recorded_topics(wiring: Wiring = TWIN) -> dict[str, tuple[str, bool]]:
-    """Every topic a recording holds (relative to the namespace, /clock absolute) -> (type, stepped)."""
+    """Every topic a recording holds (relative to the namespace) -> (type, stepped)."""
     out = {t.name: (JOINT_STATE, True) for t in wiring.topics}
     out[CLOCK] = (CLOCK_TYPE, True)
     for device in wiring.devices.values():

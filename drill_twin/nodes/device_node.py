@@ -3,9 +3,11 @@
 Its parameters are the device's records (plus TimingParams), declared with their specs; its
 subscriptions are the topics that carry its inputs, its publishers the topics that carry its
 outputs, with the number of twin peers each has derived from the wiring. The wiring's clock source
-(the plant) also publishes ``/clock`` in lockstep and holds step 0 until ``joint_states_subscribers``
+(the plant) also publishes ``clock`` (``/drill/clock``) in lockstep and holds step 0 until ``joint_states_subscribers``
 have matched. Device commands (``speed_setpoint``) arrive as std_msgs/Float64 and are checked
-against their parameter's spec.
+against their parameter's spec. In realtime a device with a dead input applies its safe state
+(``Device.fallback``: the top drive's torque ramp) or, without one, publishes nothing until the
+input is alive again (fail-silent), so its subscribers' watchdogs see the loss too.
 
     ros2 run drill_twin plant            # each device's executable (drill_twin.nodes.twin_runner)
 """
@@ -21,6 +23,7 @@ from ..core.device import NonFiniteStateError
 from ..core.params import StartGateParams
 from ..core.spec import spec_of
 from ..core.wiring import TWIN, Wiring
+from ..interface.topics import CLOCK
 from ..wire import encode_clock
 from . import qos
 from .runtime import EXIT_ERROR, NodeExit
@@ -54,7 +57,7 @@ class DeviceNode(TwinNode):
         self.gate_topic = self.publishers_[0] if self.is_clock_source else None
         self.gate_subscribers = self.binding.records[StartGateParams].joint_states_subscribers \
             if self.is_clock_source else 0
-        self.clock_pub = self.create_publisher(Clock, '/clock', self.qos) \
+        self.clock_pub = self.create_publisher(Clock, CLOCK, self.qos) \
             if self.is_clock_source and self.lockstep else None
         self.clock_listened = lambda: True
         if self.clock_pub is not None:
@@ -102,6 +105,9 @@ class DeviceNode(TwinNode):
         return u
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
+        if inputs is not None and not self.lockstep and self.device.fallback is None and \
+                any(p.dead for p in self.ports):
+            return   # fail-silent: no safe state of its own, so its subscribers' watchdogs take over
         if inputs is None:
             y = self.state.y
         else:

@@ -63,18 +63,22 @@ class RealtimeStepping:
         if self.finished or self.error is not None:
             return
         dead_after = self.timing.dead_after_steps
+        changed = False
         for p in self.inputs:
             if p.newest_step <= p.used_step:
                 p.misses += 1
                 p.stale += 1
                 if not p.dead and p.stale >= dead_after:
-                    p.dead = True
+                    p.dead = changed = True
                     self.get_logger().error(f'input {p.topic} is dead: no fresh sample for {p.stale} steps')
             else:
                 if p.dead:
+                    changed = True
                     self.get_logger().info(f'input {p.topic} is alive again')
                 p.stale, p.dead = 0, False
             p.used_step = p.newest_step
+        if changed:   # on /diagnostics at once, not at the next 1 Hz report
+            self.diagnostics.publish()
         if self.clock_input is not None and self.clock_input.newest_step >= 0:
             self.step = self.clock_input.newest_step + 1   # stamp with the plant's sample time
         if any(p.newest is None for p in self.inputs):

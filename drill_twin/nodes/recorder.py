@@ -1,4 +1,4 @@
-"""recorder node: every twin topic, /clock and all nodes' parameters into a rosbag2 MCAP bag.
+"""recorder node: every twin topic, the clock and all nodes' parameters into a rosbag2 MCAP bag.
 
 ``ros2 run drill_twin recorder --ros-args -p bag_dir:=bags/my_run`` (the scenario launcher starts one
 by default). Subscriptions are raw, reliable, keep-all: the bytes go to the bag exactly as received.
@@ -18,10 +18,10 @@ import yaml
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 
-from ..bag.writer import PARAMETERS_KEY, BagExistsError, BagWriter
+from ..bag.writer import MISSING_KEY, PARAMETERS_KEY, BagExistsError, BagWriter
 from ..core.config import NODES
 from ..core.params import ParameterError, TimingParams, param
-from ..interface.topics import CLOCK_TYPE, recorded_topics
+from ..interface.topics import CLOCK, CLOCK_TYPE, recorded_topics
 from ..wire import JointStateLayout
 from . import qos
 from .params import ParameterBinding
@@ -107,7 +107,7 @@ class RecorderNode(Node):
         reaches us from their transient-local history), or after startup_timeout_s."""
         if GATE_TOPIC in self.subscribed:
             return
-        waiting = [rel for rel in self._complete_on if rel not in (GATE_TOPIC, '/clock')
+        waiting = [rel for rel in self._complete_on if rel not in (GATE_TOPIC, CLOCK)
                    and self.count_publishers(self.resolve_topic_name(rel)) == 0]
         if self.lockstep:   # the plant holds step 0 for us: take the parameters of the run first
             waiting += [n for n in self._parameter_nodes if f'{self.ns}/{n}' not in self.parameters]
@@ -193,8 +193,21 @@ class RecorderNode(Node):
             self.writer.add_metadata(PARAMETERS_KEY, self.snapshot())
             self.snapshot_written = True
 
+    def missing_steps(self) -> dict[str, int]:
+        """Steps 0..N (N: the run's last step, else the newest seen) that a stepped topic of
+        complete_topics never delivered, per topic (only those with any)."""
+        newest = max((max(s) for s in self.steps_seen.values() if s), default=-1)
+        last = self.timing.steps if self.timing.duration_s > 0 else newest
+        out = {t: last + 1 - len(self.steps_seen.get(t, ())) for t in self._stepped}
+        return {t: n for t, n in out.items() if n > 0}
+
     def close(self) -> None:
-        contents = self.writer.close({PARAMETERS_KEY: self.snapshot()})
+        missing = self.missing_steps()
+        for topic, n in missing.items():   # never silently: a realtime subscriber more than its QoS depth
+            self.get_logger().warning(      # (1 s) behind loses samples; a stopped lockstep run ends early
+                f'{topic}: {n} of its steps are not in the bag ({MISSING_KEY} in metadata.yaml)')
+        contents = self.writer.close({PARAMETERS_KEY: self.snapshot(),
+                                      MISSING_KEY: yaml.safe_dump(missing, sort_keys=True)})
         self.get_logger().info(f'bag {self.params.bag_dir}: {sum(t.count for t in contents.topics)} messages '
                                f'on {len(contents.topics)} topics, parameters of {len(self.parameters)} nodes')
 
@@ -223,6 +236,7 @@ def _record(rt: Runtime) -> int:
                 node.maybe_open_gate()
                 if now - node.last_message > 0.2:   # nothing for a while: anything left unread?
                     take_unread(node.takers)
+        take_unread(node.takers)   # stopped (realtime: after the nodes): what DDS delivered is recorded too
         end = time.monotonic() + 1.0   # parameters still on their way
         while node._param_requests and time.monotonic() < end and not rt.stopped():
             rt.spin(0.05)

@@ -1,4 +1,4 @@
-"""replay node: publish a bag's topics back on ROS 2, bytes unchanged, with /clock.
+"""replay node: publish a bag's topics back on ROS 2, bytes unchanged, with the twin's clock.
 
     ros2 run drill_twin replay BAG [--rate 2.0 | --fast] [--topics T ...] [--remap FROM:=TO ...]
                                   [--no-clock] [--wait-for TOPIC[:N] ...] [--redrive]
@@ -7,8 +7,9 @@
 - ``--fast``: as fast as the subscribers keep up: each publisher's history holds the whole topic,
   so reliable subscribers that keep everything (keep-all, or a depth of at least the topic's
   message count) get every message, at their own pace.
-- ``/clock`` is replayed if the bag has it, otherwise made from the log times (``--no-clock``: none).
-- ``--redrive``: publish only the recorded ``joint_states`` (and ``/clock``) into a live
+- the clock (``<namespace>/clock``; ``/clock`` in bags before 2026-12-15) is replayed if the bag has it,
+  otherwise made from the log times on ``clock`` in the replay node's namespace (``--no-clock``: none).
+- ``--redrive``: publish only the recorded ``joint_states`` (and the clock) into a live
   friction_compensator and controller in lockstep, paced by the controller's ``torque_command``,
   so that a new observer or gain can be judged on an old run without the plant.
 """
@@ -27,11 +28,12 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from ..bag.reader import Bag, BagError, open_bag
+from ..interface.door import step_of
 from ..interface.qos import Qos
+from ..interface.topics import CLOCK
 from ..wire import JointStateLayout, encode_clock
 from . import qos
 from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, EXIT_TIMEOUT, NodeExit, Runtime, run as run_runtime
-from ..interface.door import step_of
 
 REDRIVE_LEAD = 50         # --redrive: steps joint_states may run ahead of the controller's commands
 
@@ -66,7 +68,7 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     speed.add_argument('--fast', action='store_true', help='as fast as the subscribers keep up')
     p.add_argument('--topics', nargs='+', help='replay only these topics (full names)')
     p.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO', help='publish FROM on TO')
-    p.add_argument('--no-clock', action='store_true', help='publish no /clock')
+    p.add_argument('--no-clock', action='store_true', help='publish no clock')
     p.add_argument('--wait-for', nargs='+', default=[], metavar='TOPIC[:N]',
                    help='before publishing, wait (30 s at most) until TOPIC has N subscribers (default 1)')
     p.add_argument('--redrive', action='store_true', help='feed joint_states into a live compensator and controller')
@@ -93,14 +95,15 @@ class Replayer:
         self.node, self.bag, self.args = node, bag, args
         remap = dict(r.split(':=', 1) for r in args.remap)
         topics = set(args.topics) if args.topics else set(bag.topics)
+        clock = bag.find('/' + CLOCK)   # <namespace>/clock (a bag from before 2026-12-15: /clock)
         if args.redrive:
             js = bag.find('/joint_states')
             if js is None:
                 raise NodeExit(EXIT_BAD_PARAMETER, f'{bag.path}: no */joint_states to re-drive with')
-            topics = {js.name} | ({'/clock'} & set(bag.topics))
+            topics = {js.name} | ({clock.name} if clock is not None else set())
             self.command_topic = js.name.rsplit('/', 1)[0] + '/torque_command'
-        if args.no_clock:
-            topics.discard('/clock')
+        if args.no_clock and clock is not None:
+            topics.discard(clock.name)
         unknown = sorted(topics - set(bag.topics))
         if unknown:
             raise NodeExit(EXIT_BAD_PARAMETER, f"{bag.path}: has no topic(s) {', '.join(unknown)} "
@@ -112,9 +115,9 @@ class Replayer:
             self.publishers[t] = node.create_publisher(message_class(info.type), remap.get(t, t),
                                                        recorded_qos(info.qos_yaml, info.count))
         self.synth_clock = None
-        if not args.no_clock and '/clock' not in bag.topics:
+        if not args.no_clock and clock is None:
             from rosgraph_msgs.msg import Clock
-            self.synth_clock = node.create_publisher(Clock, '/clock', qos.LOCKSTEP)
+            self.synth_clock = node.create_publisher(Clock, CLOCK, qos.LOCKSTEP)
         self.commands_seen = -1
         self.period_ns = 0
         if args.redrive:
