@@ -25,8 +25,7 @@ RANGE, PROFILES = 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FI
 _LOCALHOST_ONLY = re.compile(r'\n\s*<!-- localhost-only -->.*?<!-- /localhost-only -->', re.S)
 
 
-def _all_interfaces() -> Path:
-    return cache_dir('dds') / 'fastdds_profile_all_interfaces.xml'
+ALL_INTERFACES = 'fastdds_profile_all_interfaces.xml'   # the derived profile's file name, in the cache
 
 
 def profile_for(discovery_range: str) -> Path:
@@ -35,7 +34,7 @@ def profile_for(discovery_range: str) -> Path:
     if discovery_range == 'LOCALHOST':
         return PROFILE
     text = _LOCALHOST_ONLY.sub('', PROFILE.read_text())
-    path = _all_interfaces()
+    path = cache_dir('dds') / ALL_INTERFACES
     if not path.exists() or path.read_text() != text:
         tmp = path.with_suffix(f'.{os.getpid()}.tmp')
         tmp.write_text(text)
@@ -50,7 +49,8 @@ def configure(env: MutableMapping[str, str] | None = None) -> MutableMapping[str
     profile, wanted = env.get(PROFILES), env.get(RANGE) or 'LOCALHOST'
     if profile == str(PROFILE) and wanted == 'SYSTEM_DEFAULT':
         wanted = 'LOCALHOST'   # as this function set it
-    if profile and profile not in (str(PROFILE), str(_all_interfaces())):
+    ours = profile == str(PROFILE) or Path(profile or '').name == ALL_INTERFACES   # whatever the cache's path
+    if profile and not ours:
         env[RANGE] = wanted    # the user's own profile: Fast DDS as rmw_fastrtps sets it up
         return env
     env[PROFILES] = str(profile_for(wanted))

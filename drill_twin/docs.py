@@ -8,7 +8,7 @@ from .core.config import NODE_RECORDS
 from .core.params import TimingParams
 from .core.spec import spec_of
 from .core.wiring import FIELDS, TWIN, Wiring
-from .interface.topics import CLOCK, INPUT_MISSES
+from .interface.topics import CLOCK, INPUT_MISSES, ROS_CLOCK
 
 
 def _row(f) -> str:
@@ -49,7 +49,9 @@ def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
             lines.append(f'| `/{namespace}/{c.topic}` | std_msgs/Float64 | operator → {name} | '
                          f'{c.description}; allowed {spec.allowed()} |')
     lines.append(f'| `/{namespace}/{CLOCK}` | rosgraph_msgs/Clock | {wiring.clock_source} (lockstep only) | '
-                 'simulation time of each step (a sim-time node: `-r /clock:=/' + namespace + '/clock`) |')
+                 'simulation time of each step (recorded) |')
+    lines.append(f'| `{ROS_CLOCK}` | rosgraph_msgs/Clock | {wiring.clock_source} (lockstep only, while subscribed) | '
+                 'the same, for `use_sim_time` nodes (not recorded: two twins on one domain both publish it) |')
     lines.append(f'| `/{namespace}/<node>/{INPUT_MISSES}` | std_msgs/UInt64 | each node (realtime only) | '
                  'inputs held for lack of a fresh sample, total (also logged) |')
     return '\n'.join(lines)

@@ -49,10 +49,11 @@ def launch_nodes(share: Path, namespace: str = 'drill', params_file: str = '', s
                 timing[name] = float(text)
             except ValueError:
                 raise ParameterError(f'{name}={text!r} is not a number') from None
-    timing['observers'] = int(record)
+    observers = records[TWIN.clock_source][TimingParams].observers + int(record)   # yours + the recorder
+    timing['observers'] = observers
     from_mapping(TimingParams, timing)   # checked at the door: ranges, choices
     records = with_timing(records, **timing)
-    records = gated_records(records, int(record))
+    records = gated_records(records, observers)
     ros = ros_parameter_file(records, namespace)
     nodes = [LaunchNode(n, n, namespace, ros[f'/{namespace}/{n}']['ros__parameters']) for n in TWIN.names]
     if record:

@@ -106,7 +106,8 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
             # the nodes waited for acknowledgements; take the last messages while they keep coming
             # (this process may lag behind a loaded machine), until 2 s pass without one
             seen, quiet_until = len(monitor.arrivals), time.monotonic() + 2.0
-            while len(monitor.rows) <= last_step and time.monotonic() < quiet_until:
+            while (len(monitor.rows) <= last_step if timing.clock_mode == 'lockstep' else monitor.newest < last_step) \
+                    and time.monotonic() < quiet_until:
                 monitor.spin(0.05)
                 if len(monitor.arrivals) > seen:
                     seen, quiet_until = len(monitor.arrivals), time.monotonic() + 2.0

@@ -12,7 +12,7 @@ from .bag.writer import prepare_bag_dir_check
 from .core.config import ros_parameter_file, with_timing
 from .core.params import TimingParams
 from .core.wiring import TWIN
-from .interface.topics import CLOCK
+from .interface.topics import CLOCK, clock_topic
 from .launcher import node_command
 from .supervisor import Supervisor
 
@@ -32,8 +32,12 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     snapshot = _parameter_snapshot(bag)
     records = {}
     nodes = redriven_devices()
+    prefix = js.name.rsplit('/', 1)[0]
+    absent = [n for n in nodes if f'{prefix}/{n}' not in snapshot]
+    if absent:   # they would run with default parameters: another question than the recorded run's
+        raise BagError(f"{bag}: the parameter snapshot has no {', '.join(absent)} (it has {', '.join(sorted(snapshot))})")
     for node in nodes:
-        values = dict(snapshot.get(f'{js.name.rsplit("/", 1)[0]}/{node}', {}))
+        values = dict(snapshot.get(f'{prefix}/{node}', {}))
         values.update((sets or {}).get(node, {}))
         values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items()}
         records[node] = records_for(node, values, origin=f'{bag}: ')
@@ -45,7 +49,8 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
     params = ros_parameter_file(records, namespace)
-    clock = recorded.find('/' + CLOCK) is not None
+    clock = clock_topic(recorded.topics)   # replayed on this twin's own clock topic
+    own_clock = f'/{namespace}/{CLOCK}'
     params[f'/{namespace}/recorder'] = {'ros__parameters': {
         **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
         'complete_topics': ','.join([source_topic.name, *(t.name for n in nodes for t in TWIN.published_by(n))]
@@ -53,10 +58,11 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
         'parameter_nodes': ','.join(nodes)}}
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     readers = sum(n in nodes for n in TWIN.subscribers(source_topic)) + 1   # + the recorder
-    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + ([f'/{namespace}/{CLOCK}:1'] if clock else [])
+    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + ([f'{own_clock}:1'] if clock else [])
+    remap = ['--remap', f'{clock}:={own_clock}'] if clock not in (None, own_clock) else []
     commands = [(n, node_command(n, params_file, namespace)) for n in (*nodes, 'recorder')]
     commands.append(('replay', node_command('replay', params_file, namespace)[:1]
-                     + [str(bag), '--redrive', '--wait-for', *waits]))
+                     + [str(bag), '--redrive', *remap, '--wait-for', *waits]))
     supervisor = Supervisor(run_dir, commands, observers=('recorder',), timeout_s=timeout_s)
     return supervisor.run(), supervisor.messages
 

@@ -56,6 +56,17 @@ def bag_gaps(bag: Path, namespace: str, steps: int, period_ns: int) -> tuple[int
     return total, problems
 
 
+def _checked(bag: Path, timing: TimingParams) -> tuple[int, dict[str, str]]:
+    """bag_gaps, with a missing or unreadable bag reported as what is wrong with it."""
+    from .bag.reader import BagError
+    if not bag.exists():
+        return 0, {str(bag): 'no bag'}
+    try:
+        return bag_gaps(bag, 'drill', timing.steps, timing.period_ns)
+    except BagError as exc:
+        return 0, {str(bag): str(exc)}
+
+
 def soak(runs: int, hogs: int, duration_s: float, work_dir: Path, out: TextIO) -> list[SoakRun]:
     """``runs`` recorded lockstep runs of ``duration_s`` simulated seconds beside ``hogs`` busy loops."""
     from .benchmark import _records
@@ -73,7 +84,7 @@ def soak(runs: int, hogs: int, duration_s: float, work_dir: Path, out: TextIO) -
             t0 = time.monotonic()
             result = run_scenario(scenario, records, work_dir / f'run{i:02d}' / 'logs', bag_dir=bag)
             wall = time.monotonic() - t0
-            messages, gaps = bag_gaps(bag, 'drill', timing.steps, timing.period_ns) if bag.exists() else (0, {})
+            messages, gaps = _checked(bag, timing)
             run = SoakRun(result.exit_code, wall, messages, gaps)
             results.append(run)
             verdict = 'bag complete' if not gaps else 'INCOMPLETE: ' + '; '.join(f'{t}: {g}' for t, g in gaps.items())

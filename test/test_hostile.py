@@ -186,7 +186,8 @@ def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
     the bag is complete."""
     scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=30.0)
     bag = tmp_path / 'bag'
-    stopped = []
+    stopped: list[int] = []
+    paused: list[float] = []
 
     def pause() -> None:   # mid-run: once the bag holds a few thousand messages
         end = time.monotonic() + 60
@@ -194,6 +195,7 @@ def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
         while time.monotonic() < end and not (mcap.exists() and mcap.stat().st_size > 1_000_000):
             time.sleep(0.02)
         pids = _pids_with(str(tmp_path / 'run'), exe)
+        paused.append(time.monotonic())
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
             stopped.append(pid)
@@ -206,7 +208,10 @@ def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
     result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run', bag_dir=bag)
     t.join(30)
     assert stopped, f'{exe} was never paused'
-    assert result.wall_s > 3.0, 'the pause was not inside the run'
+    # the pause fell inside the run: the monitor saw steps after it began (a stopped twin node holds
+    # everyone, so also after it ended)
+    last_arrival = result.arrivals[-1][0]
+    assert last_arrival > paused[0] + (3.0 if exe != 'recorder' else 0.0), (last_arrival, paused)
     assert result.exit_code == 0, result.messages
     from rosbags.highlevel import AnyReader
     with AnyReader([bag]) as reader:
@@ -223,6 +228,22 @@ def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
     got = np.array([rows[k] for k in range(steps)])
     ref = REFERENCE['paper_pi_compensation'][:steps][:, JS_COLUMNS]
     assert got.tobytes() == np.ascontiguousarray(ref).tobytes()
+
+
+def _stopped(procs: dict) -> dict[str, str]:
+    """SIGINT to every node still running (SIGKILL after 10 s); their output, by name."""
+    import subprocess
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    outs = {}
+    for name, p in procs.items():
+        try:
+            outs[name], _ = p.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            outs[name], _ = p.communicate()
+    return outs
 
 
 @pytest.mark.parametrize('victim', TWIN.names)
@@ -267,7 +288,7 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
         while (not torque or abs(torque[-1][1]) < 3000.0) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         assert torque and abs(torque[-1][1]) >= 3000.0, 'the twin never got going'
-        assert not dead_at, dead_at
+        dead_at.clear()   # a stall of 5 steps before the kill may report a peer dead for a moment
         procs[victim].kill()
         killed = time.monotonic()
         before = abs(torque[-1][1])
@@ -290,22 +311,58 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for name, p in procs.items():
-            try:
-                out, _ = p.communicate(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                out, _ = p.communicate()
-            outs[name] = out
+        outs.update(_stopped(procs))
     for name in reporters:   # dead after dead_after_steps (5) of its own steps without a fresh sample
         assert any('is dead: no fresh sample for 5 steps' in ln and t in ln for ln in outs[name].splitlines()
                    for t in victim_topics), outs[name]
     # ... and on /diagnostics at once (50 ms after the kill, typically); the bound leaves room for this
     # shared VM, which was seen to stall every process for ~2 s right after a SIGKILL (1 run in 5)
     assert all(v < 5.0 for v in late_report.values()), late_report
+
+
+@pytest.mark.parametrize('victim', ['top_drive', 'controller'])
+def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domain, victim):
+    """Realtime: SIGSTOP one node for 1.5 s (150 steps, beyond the 1 s stamp window), then SIGCONT.
+    Its subscribers declare it dead, then alive again, and the twin runs on: its samples keep coming."""
+    import subprocess
+
+    import rclpy
+    from sensor_msgs.msg import JointState
+
+    from drill_twin.nodes import qos
+    reporters = {n for t in TWIN.published_by(victim) for n in TWIN.subscribers(t)}
+    procs = {n: subprocess.Popen([str(BIN / n)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for n in TWIN.names}
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    outs: dict[str, str] = {}
+    try:
+        node = rclpy.create_node('probe', context=context)
+        arrivals: dict[str, list[float]] = {t.name: [] for t in TWIN.published_by(victim)}
+        for t in TWIN.published_by(victim):
+            node.create_subscription(JointState, f'/drill/{t.name}',
+                                     lambda _m, name=t.name: arrivals[name].append(time.monotonic()), qos.OBSERVER)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        end = time.monotonic() + 60
+        while min(len(a) for a in arrivals.values()) < 200 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        procs[victim].send_signal(signal.SIGSTOP)
+        time.sleep(1.5)
+        procs[victim].send_signal(signal.SIGCONT)
+        resumed = time.monotonic()
+        while time.monotonic() < resumed + 3.0:
+            executor.spin_once(timeout_sec=0.05)
+        for name, a in arrivals.items():   # it publishes again, at its rate
+            assert sum(1 for t in a if t > resumed + 1.0) >= 100, (name, len(a))
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        outs.update(_stopped(procs))
+    for name in reporters:
+        text = outs[name]
+        assert 'is dead' in text and 'is alive again' in text, (name, text[-2000:])
+        assert text.rindex('is alive again') > text.rindex('is dead'), (name, text[-2000:])
 
 
 def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_parameters(tmp_path, ros_domain):

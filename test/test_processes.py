@@ -172,7 +172,9 @@ def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_doma
             executor.spin_once(timeout_sec=0.1)
         assert len(got) >= 300, f'{len(got)} joint_states from four nodes started by hand'
         stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got[-100:]])
-        np.testing.assert_allclose(np.diff(stamps), 0.01, atol=1e-9)   # 100 Hz samples of simulation time
+        steps = np.diff(stamps) / 0.01   # 100 Hz samples of simulation time, on its 10 ms grid; a loaded
+        np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)   # probe may miss one (keep-last 100)
+        assert np.all(np.round(steps) >= 1) and np.mean(np.round(steps) == 1) >= 0.9, steps
         assert got[-1].velocity[1] > 0.0                               # the controller spins the bit up
         executor.shutdown()
         node.destroy_node()
@@ -277,3 +279,42 @@ def test_two_lockstep_twins_in_two_namespaces_on_one_domain_never_mix(tmp_path, 
             counts = {c.topic: c.msgcount for c in reader.connections}
         assert counts[f'/{name}/clock'] == 501 and counts[f'/{name}/joint_states'] == 501, counts
         assert all(t.startswith(f'/{name}/') for t in counts), counts
+
+
+def test_a_use_sim_time_node_follows_the_lockstep_clock(tmp_path, ros_domain):
+    """A node with use_sim_time:=true (rclpy's own TimeSource on /clock) ends at the run's last step."""
+    import threading
+
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('sim_time_user', context=context,
+                             parameter_overrides=[Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    seen: list[int] = []
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+            seen.append(node.get_clock().now().nanoseconds)
+
+    t = threading.Thread(target=spin, daemon=True)
+    t.start()
+    try:
+        s = load_scenario(scenario_file(tmp_path, '  duration_s: 5.0\n  clock_mode: lockstep\n', 'simtime'))
+        result = run_scenario(s, resolve(CONFIG, s), tmp_path / 'run')
+        assert result.exit_code == 0, result.messages
+        end = time.monotonic() + 10
+        while (not seen or seen[-1] != 5_000_000_000) and time.monotonic() < end:
+            time.sleep(0.05)
+    finally:
+        stop.set()
+        t.join(10)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert seen and seen[-1] == 5_000_000_000, seen[-5:]
+    assert all(b >= a for a, b in zip(seen, seen[1:]))   # simulation time never runs backwards

@@ -12,6 +12,7 @@ from sensor_msgs.msg import JointState
 
 from conftest import BIN
 from drill_twin.bag.reader import open_bag
+from drill_twin.interface.topics import clock_topic
 from drill_twin.redrive import redrive
 from drill_twin.nodes.qos import OBSERVER as OBSERVER_QOS
 from test_bag import record
@@ -98,3 +99,9 @@ def test_redrive_reproduces_then_changes_the_controller(recorded, tmp_path, ros_
     new = recorded_bytes(tmp_path / 'kp', '/drill/torque_command')
     assert len(new) == len(recorded_bytes(recorded, '/drill/torque_command'))
     assert new != recorded_bytes(recorded, '/drill/torque_command')
+
+
+def test_the_twins_clock_is_found_in_new_and_old_bags():
+    assert clock_topic(['/clock', '/drill/clock', '/drill/joint_states']) == '/drill/clock'   # ros2 bag record -a
+    assert clock_topic(['/clock', '/drill/joint_states']) == '/clock'                       # before 2026-12-15
+    assert clock_topic(['/drill/joint_states']) is None

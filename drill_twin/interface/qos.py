@@ -45,6 +45,7 @@ class Qos:
 LOCKSTEP = Qos('keep_all', 0, 'reliable', 'volatile')
 REALTIME = Qos('keep_last', REALTIME_DEPTH, 'reliable', 'volatile')
 OBSERVER = LOCKSTEP          # recorder, monitor: lose nothing while lagging
+ROS_CLOCK = Qos('keep_last', 1, 'reliable', 'volatile')   # /clock for use_sim_time nodes (best effort ones too)
 COMMAND = Qos('keep_last', 10, 'reliable', 'volatile')   # operator input: what `ros2 topic pub` offers
 
 

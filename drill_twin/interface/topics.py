@@ -13,7 +13,8 @@ from ..core.wiring import TWIN, Topic, Wiring
 from ..wire import JointStateLayout, WireError, decode_joint_state
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
-CLOCK = 'clock'   # inside the twin's namespace (/drill/clock): two lockstep twins never mix
+CLOCK = 'clock'   # inside the twin's namespace (/drill/clock): recorded; two lockstep twins never mix
+ROS_CLOCK = '/clock'   # the same samples, while anyone subscribes, for use_sim_time nodes (not recorded)
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 FLOAT64 = 'std_msgs/msg/Float64'
 UINT64 = 'std_msgs/msg/UInt64'
@@ -61,6 +62,13 @@ class Decoder:
 def decode(topic: Topic, data: bytes, signals: tuple[str, ...] | None = None) -> tuple:
     """One message of ``topic`` through a :class:`Decoder`."""
     return Decoder(topic, signals)(data)
+
+
+def clock_topic(names) -> str | None:
+    """The twin's clock among a bag's topic names: ``<namespace>/clock``, else ``/clock`` (bags from
+    before 2026-12-15 hold only that; ``ros2 bag record -a`` holds both)."""
+    own = sorted(n for n in names if n.endswith('/' + CLOCK) and n != ROS_CLOCK)
+    return own[0] if own else (ROS_CLOCK if ROS_CLOCK in names else None)
 
 
 def recorded_topics(wiring: Wiring = TWIN) -> dict[str, tuple[str, bool]]:

@@ -7,7 +7,8 @@ outputs, with the number of twin peers each has derived from the wiring. The wir
 have matched. Device commands (``speed_setpoint``) arrive as std_msgs/Float64 and are checked
 against their parameter's spec. In realtime a device with a dead input applies its safe state
 (``Device.fallback``: the top drive's torque ramp) or, without one, publishes nothing until the
-input is alive again (fail-silent), so its subscribers' watchdogs see the loss too.
+input is alive again (fail-silent), so its subscribers' watchdogs see the loss too; the clock source
+(the plant, everyone's time base) runs on instead, on the held input.
 
     ros2 run drill_twin plant            # each device's executable (drill_twin.nodes.twin_runner)
 """
@@ -23,7 +24,7 @@ from ..core.device import NonFiniteStateError
 from ..core.params import StartGateParams
 from ..core.spec import spec_of
 from ..core.wiring import TWIN, Wiring
-from ..interface.topics import CLOCK
+from ..interface.topics import CLOCK, ROS_CLOCK
 from ..wire import encode_clock
 from . import qos
 from .runtime import EXIT_ERROR, NodeExit
@@ -59,11 +60,19 @@ class DeviceNode(TwinNode):
             if self.is_clock_source else 0
         self.clock_pub = self.create_publisher(Clock, CLOCK, self.qos) \
             if self.is_clock_source and self.lockstep else None
+        # realtime, an input dead: a device without a safe state (fallback) publishes nothing, except the
+        # clock source, whose samples are everyone's time base (silent, it would strand a restarted peer's
+        # stamps outside its window for good); it runs on the held input
+        self.fail_silent = not self.lockstep and device.fallback is None and not self.is_clock_source
         self.clock_listened = lambda: True
+        self.ros_clock_pub = self.ros_clock_listened = None
         if self.clock_pub is not None:
             self.gated.append((self.clock_pub, 0))
             if self.bus is not None:
                 self.clock_listened = self.outside_listeners(self.clock_pub)
+            # the ROS convention, for use_sim_time nodes: /clock, keep-last 1 (they may be best effort)
+            self.ros_clock_pub = self.create_publisher(Clock, ROS_CLOCK, qos.ROS_CLOCK)
+            self.ros_clock_listened = self.outside_listeners(self.ros_clock_pub)
 
     def _subscribe_command(self, command: Any) -> None:
         spec = spec_of(command.record, command.field)
@@ -105,9 +114,8 @@ class DeviceNode(TwinNode):
         return u
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
-        if inputs is not None and not self.lockstep and self.device.fallback is None and \
-                any(p.dead for p in self.ports):
-            return   # fail-silent: no safe state of its own, so its subscribers' watchdogs take over
+        if inputs is not None and self.fail_silent and any(p.dead for p in self.ports):
+            return   # no safe state of its own: its subscribers' watchdogs take over
         if inputs is None:
             y = self.state.y
         else:
@@ -118,5 +126,9 @@ class DeviceNode(TwinNode):
         values = y.tolist()
         for publish, index in self.outputs:
             publish(step, [values[i] for i in index])
-        if self.clock_pub is not None and self.clock_listened():
-            self.clock_pub.publish(encode_clock(*divmod(step * self.period_ns, 1_000_000_000)))
+        if self.clock_pub is not None:
+            clock = encode_clock(*divmod(step * self.period_ns, 1_000_000_000))
+            if self.clock_listened():
+                self.clock_pub.publish(clock)
+            if self.ros_clock_listened():
+                self.ros_clock_pub.publish(clock)

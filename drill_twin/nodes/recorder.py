@@ -194,11 +194,16 @@ class RecorderNode(Node):
             self.snapshot_written = True
 
     def missing_steps(self) -> dict[str, int]:
-        """Steps 0..N (N: the run's last step, else the newest seen) that a stepped topic of
-        complete_topics never delivered, per topic (only those with any)."""
-        newest = max((max(s) for s in self.steps_seen.values() if s), default=-1)
-        last = self.timing.steps if self.timing.duration_s > 0 else newest
-        out = {t: last + 1 - len(self.steps_seen.get(t, ())) for t in self._stepped}
+        """Steps 0..N that a stepped topic of complete_topics never delivered, per topic (only those
+        with any). N: the run's last step; in a run without a duration, the topic's own newest step.
+        The clock counts only in lockstep (realtime has none)."""
+        out = {}
+        for rel, topic in zip(self._complete_on, self._stepped):
+            if rel == CLOCK and not self.lockstep:
+                continue
+            seen = self.steps_seen.get(topic, ())
+            last = self.timing.steps if self.timing.duration_s > 0 else max(seen, default=-1)
+            out[topic] = last + 1 - len(seen)
         return {t: n for t, n in out.items() if n > 0}
 
     def close(self) -> None:

@@ -30,7 +30,7 @@ from sensor_msgs.msg import JointState
 from ..bag.reader import Bag, BagError, open_bag
 from ..interface.door import step_of
 from ..interface.qos import Qos
-from ..interface.topics import CLOCK
+from ..interface.topics import CLOCK, ROS_CLOCK, clock_topic
 from ..wire import JointStateLayout, encode_clock
 from . import qos
 from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, EXIT_TIMEOUT, NodeExit, Runtime, run as run_runtime
@@ -95,15 +95,15 @@ class Replayer:
         self.node, self.bag, self.args = node, bag, args
         remap = dict(r.split(':=', 1) for r in args.remap)
         topics = set(args.topics) if args.topics else set(bag.topics)
-        clock = bag.find('/' + CLOCK)   # <namespace>/clock (a bag from before 2026-12-15: /clock)
+        clock = clock_topic(bag.topics)
         if args.redrive:
             js = bag.find('/joint_states')
             if js is None:
                 raise NodeExit(EXIT_BAD_PARAMETER, f'{bag.path}: no */joint_states to re-drive with')
-            topics = {js.name} | ({clock.name} if clock is not None else set())
+            topics = {js.name} | ({clock} if clock is not None else set())
             self.command_topic = js.name.rsplit('/', 1)[0] + '/torque_command'
-        if args.no_clock and clock is not None:
-            topics.discard(clock.name)
+        if args.no_clock:
+            topics -= {clock, ROS_CLOCK}
         unknown = sorted(topics - set(bag.topics))
         if unknown:
             raise NodeExit(EXIT_BAD_PARAMETER, f"{bag.path}: has no topic(s) {', '.join(unknown)} "
