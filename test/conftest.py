@@ -42,6 +42,21 @@ def rclpy_context(ros_domain: int):
     rclpy.try_shutdown(context=context)
 
 
+def pids_with(marker: str, executable: str | None = None) -> list[int]:
+    """Processes (not this one) with ``marker`` in their command line, running ``executable`` if given."""
+    out = []
+    for d in Path('/proc').iterdir():
+        if d.name.isdigit() and int(d.name) != os.getpid():
+            try:
+                argv = (d / 'cmdline').read_bytes().decode(errors='replace').split('\0')
+            except OSError:
+                continue
+            if any(marker in a for a in argv) and (
+                    executable is None or any(a.endswith('/' + executable) for a in argv[:2])):
+                out.append(int(d.name))
+    return out
+
+
 @pytest.fixture(autouse=True)
 def no_leftover_processes(request):
     """After each test, no process started under its tmp_path may live on (killed and reported)."""
@@ -51,14 +66,7 @@ def no_leftover_processes(request):
         return
     marker = str(tmp)
     import signal as _signal
-    left = []
-    for d in Path('/proc').iterdir():
-        if d.name.isdigit() and int(d.name) != os.getpid():
-            try:
-                if marker in (d / 'cmdline').read_bytes().decode(errors='replace'):
-                    left.append(int(d.name))
-            except OSError:
-                pass
+    left = pids_with(marker)
     for pid in left:
         try:
             os.kill(pid, _signal.SIGKILL)

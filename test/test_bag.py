@@ -13,7 +13,7 @@ import yaml
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from conftest import BIN, ROOT
+from conftest import BIN, ROOT, pids_with
 from drill_twin.bag.reader import BagError, open_bag
 from drill_twin.bag.repair import repair_bag
 from drill_twin.bag.writer import BagExistsError, BagWriter
@@ -119,19 +119,6 @@ def test_existing_bag_is_refused(tmp_path, ros_domain):
     assert metadata_counts(bag) == {'/drill/joint_states': 3000, '/clock': 3000}   # nothing was lost
 
 
-def _pid_of(executable: str, marker: str) -> int:
-    """The process running the executable ``executable`` with ``marker`` in its arguments."""
-    for d in Path('/proc').iterdir():
-        if d.name.isdigit():
-            try:
-                args = (d / 'cmdline').read_bytes().decode(errors='replace').split('\0')
-            except OSError:
-                continue
-            if any(a.endswith('/' + executable) for a in args[:2]) and any(marker in a for a in args):
-                return int(d.name)
-    raise AssertionError(f'no process {executable} with {marker}')
-
-
 def test_killed_recorder_leaves_a_bag_that_repair_rebuilds(tmp_path, ros_domain):
     scen = tmp_path / 'long.yaml'
     scen.write_text('scenario:\n  name: long\n  duration_s: 3600.0\n  clock_mode: lockstep\n')
@@ -144,7 +131,9 @@ def test_killed_recorder_leaves_a_bag_that_repair_rebuilds(tmp_path, ros_domain)
         while (not mcap.exists() or mcap.stat().st_size < 3 * 768 * 1024) and time.monotonic() < end:
             time.sleep(0.1)
         assert mcap.exists() and mcap.stat().st_size >= 3 * 768 * 1024, 'the recorder wrote no chunks'
-        os.kill(_pid_of('recorder', str(logs)), signal.SIGKILL)
+        pids = pids_with(str(logs), 'recorder')
+        assert pids, f'no process recorder with {logs}'
+        os.kill(pids[0], signal.SIGKILL)
     finally:
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=30)

@@ -8,12 +8,11 @@ import signal
 import threading
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import BIN, ROOT
+from conftest import BIN, ROOT, pids_with
 from drill_twin.core.config import load_scenario, resolve, with_timing
 from drill_twin.core.wiring import TWIN
 from drill_twin.interface.qos import OBSERVER as OBSERVER_QOS
@@ -167,19 +166,6 @@ def test_a_flood_during_a_realtime_run_is_refused_and_leaves_the_bit_speed_alone
     assert abs(got.mean() - want.mean()) < 0.01 * 10.0, (got.mean(), want.mean(), np.abs(got - want).max())
 
 
-def _pids_with(marker: str, exe: str) -> list[int]:
-    out = []
-    for d in Path('/proc').iterdir():
-        if d.name.isdigit():
-            try:
-                argv = (d / 'cmdline').read_bytes().decode(errors='replace').split('\0')
-            except OSError:
-                continue
-            if any(marker in a for a in argv) and any(a.endswith('/' + exe) for a in argv[:2]):
-                out.append(int(d.name))
-    return out
-
-
 @pytest.mark.parametrize('exe', ['recorder', *TWIN.names])
 def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
     """SIGSTOP of any node or the recorder for 3 s mid-run (lockstep): the run completes bit-identical and
@@ -194,7 +180,7 @@ def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
         mcap = bag / 'bag_0.mcap'
         while time.monotonic() < end and not (mcap.exists() and mcap.stat().st_size > 1_000_000):
             time.sleep(0.02)
-        pids = _pids_with(str(tmp_path / 'run'), exe)
+        pids = pids_with(str(tmp_path / 'run'), exe)
         paused.append(time.monotonic())
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
@@ -378,7 +364,7 @@ def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_p
     def kill_the_recorder() -> None:
         end = time.monotonic() + 60
         while time.monotonic() < end:
-            pids = _pids_with(str(tmp_path / 'run'), 'recorder')
+            pids = pids_with(str(tmp_path / 'run'), 'recorder')
             mcap = bag / 'bag_0.mcap'
             if pids and mcap.exists() and mcap.stat().st_size > 4_000_000:   # a few seconds into the run
                 os.kill(pids[0], signal.SIGKILL)
