@@ -170,7 +170,9 @@ def test_a_flood_during_a_realtime_run_is_refused_and_leaves_the_bit_speed_alone
 def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
     """SIGSTOP of any node or the recorder for 3 s mid-run (lockstep): the run completes bit-identical and
     the bag is complete."""
-    scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=30.0)
+    # 60 s: long enough that the pause, once the bag holds 1 MB (~1/6 of it), falls inside the run even
+    # when the recorder lags far behind the nodes (beside a CPU hog it did, at 30 s)
+    scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=60.0)
     bag = tmp_path / 'bag'
     stopped: list[int] = []
     paused: list[float] = []
@@ -208,7 +210,7 @@ def test_a_process_stopped_for_3_s_loses_nothing(tmp_path, ros_domain, exe):
             rows[round(msg.header.stamp.sec * 100 + msg.header.stamp.nanosec / 1e7)] = \
                 (*msg.position, *msg.velocity, *msg.effort)
         counts = {c.topic: c.msgcount for c in reader.connections}
-    steps = 3001
+    steps = 6001
     for topic in TWIN.topics:
         assert counts[f'/drill/{topic.name}'] == steps, topic.name
     got = np.array([rows[k] for k in range(steps)])
