@@ -21,10 +21,11 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- studies: pyarrow, dask and distributed come from requirements.txt (pip) -->
   <!-- mcap (the MCAP reader/writer) has no rosdep key that we know of: pip install mcap==1.6.0 (README) -->
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-scipy</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -18,6 +18,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+        ('share/' + package_name + '/studies', glob('studies/*.yaml')),
     ],
     package_data={package_name: ['fastdds_profile.xml']},
     install_requires=['setuptools'],

@@ -141,4 +141,6 @@ def main(quick: bool = False) -> int:
         else:
             print(f'reading the bag ({n} msgs)  drill_twin {ours:.3f} s, rosbags {theirs:.3f} s '
                   f'({theirs / ours:.1f}x faster)')
+    from .study.bench import main as study_bench
+    study_bench()
     return 0

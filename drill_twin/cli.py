@@ -6,6 +6,7 @@
     drill-twin analyze BAG | compare BAG BAG... | export BAG | repair BAG
     drill-twin benchmark [--quick]        # real-time factors, bag reading speed
     drill-twin soak [--runs 20] [--hogs 2]   # recorded runs beside CPU hogs: every bag complete?
+    drill-twin study SPEC.yaml [--scheduler tcp://host:8786]   # a grid of monolithic cells, CSV/Parquet/maps
 
 SCENARIO is a scenario file or the name of one shipped in ``scenarios/``. Exit codes: 0 done,
 1 the run failed, 2 bad input (file, parameter), 3 a lockstep time-out, 130 interrupted.
@@ -100,6 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument('--duration', type=float, default=30.0, help='simulated seconds per run (default 30)')
     so.add_argument('--keep', help='keep the runs (bags, logs) in this directory')
     so.set_defaults(func=cmd_soak)
+    from .study.command import add_parser as add_study
+    add_study(sub)
     return p
 
 

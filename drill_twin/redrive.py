@@ -45,7 +45,11 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     steps = js.count - 1
     records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt, observers=1)
     timing = records[nodes[0]][TimingParams]
-    source_topic = TWIN.published_by(TWIN.clock_source)[0]
+    sources = TWIN.published_by(TWIN.clock_source)   # what the replay feeds: every topic of the plant
+    missing = [t.name for t in sources if f'{prefix}/{t.name}' not in recorded.topics]
+    if missing:
+        raise BagError(f"{bag}: has no {', '.join(f'{prefix}/{m}' for m in missing)} to re-drive with "
+                       '(recorded before the plant published it)')
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
     params = ros_parameter_file(records, namespace)
@@ -53,12 +57,12 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     own_clock = f'/{namespace}/{CLOCK}'
     params[f'/{namespace}/recorder'] = {'ros__parameters': {
         **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
-        'complete_topics': ','.join([source_topic.name, *(t.name for n in nodes for t in TWIN.published_by(n))]
+        'complete_topics': ','.join([*(t.name for t in sources), *(t.name for n in nodes for t in TWIN.published_by(n))]
                                     + ([CLOCK] if clock else [])),
         'parameter_nodes': ','.join(nodes)}}
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
-    readers = sum(n in nodes for n in TWIN.subscribers(source_topic)) + 1   # + the recorder
-    waits = [f'/{namespace}/{source_topic.name}:{readers}'] + ([f'{own_clock}:1'] if clock else [])
+    waits = [f'/{namespace}/{t.name}:{sum(n in nodes for n in TWIN.subscribers(t)) + 1}'   # + the recorder
+             for t in sources] + ([f'{own_clock}:1'] if clock else [])
     remap = ['--remap', f'{clock}:={own_clock}'] if clock not in (None, own_clock) else []
     commands = [(n, node_command(n, params_file, namespace)) for n in (*nodes, 'recorder')]
     commands.append(('replay', node_command('replay', params_file, namespace)[:1]

@@ -28,7 +28,7 @@ from drill_twin.wire import encode_clock
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 QOS = [qos_profile('keep_last', 2000, 'reliable', 'transient_local')]
-STEPPED = ('/drill/joint_states', '/drill/friction_estimate', '/drill/torque_command', '/drill/top_drive/state',
+STEPPED = ('/drill/joint_states', '/drill/measurements', '/drill/friction_estimate', '/drill/torque_command', '/drill/top_drive/state',
            '/drill/top_drive/armature', '/drill/clock')
 
 

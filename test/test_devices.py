@@ -33,8 +33,9 @@ class Controller:
     def __init__(self, params: ControllerParams, setpoint: SetpointParams, dt: float) -> None:
         self.s = CONTROLLER.instance({ControllerParams: params, SetpointParams: setpoint}, dt)
 
-    def step(self, omega1: float, t_lob_hat: float, t_sample: float) -> float:
-        return float(self.s.step(t_sample, [omega1, t_lob_hat])[0])
+    def step(self, omega1: float, t_lob_hat: float, t_sample: float, **others: float) -> float:
+        values = {'omega1': omega1, 't_lob_hat': t_lob_hat, **others}
+        return float(self.s.step(t_sample, [values.get(name, 0.0) for name in CONTROLLER.inputs])[0])
 
     integral = property(lambda self: float(self.s.x[0]))
 
@@ -106,3 +107,39 @@ def test_setpoint_profiles():
     assert ramp(5.0) == pytest.approx(2.5)
     assert ramp(25.0) == pytest.approx(7.0)
     assert ramp(50.0) == 4.0
+
+
+def test_every_mode_follows_the_setpoint_ramp_and_torque_limit():
+    """Omega_ref used rises at setpoint_ramp; each mode's command stays within the limit."""
+    for mode in ('pi', 'soft_torque', 'z_torque', 'lqr'):
+        ctrl = Controller(ControllerParams(mode=mode, setpoint_ramp=1.0, torque_min=-10000.0, torque_max=10000.0),
+                          SetpointParams(setpoint_values=(10.0,)), 0.01)
+        refs, commands = [], []
+        for k in range(300):
+            commands.append(ctrl.step(0.0, 0.0, k * 0.01))
+            refs.append(ctrl.s.value('omega_ref'))
+        assert refs[99] == pytest.approx(1.0) and refs[299] == pytest.approx(3.0), mode
+        assert max(abs(c) for c in commands) <= 10000.0, mode
+
+
+def test_integrator_resets_when_the_setpoint_steps_to_zero():
+    sp = SetpointParams(setpoint_times=(0.0, 1.0), setpoint_values=(5.0, 0.0))
+    ctrl = Controller(ControllerParams(friction_compensation=False), sp, 0.01)
+    for k in range(100):
+        ctrl.step(0.0, 0.0, k * 0.01)
+    assert ctrl.integral == pytest.approx(5.0 * 1.0, rel=1e-9)
+    ctrl.step(0.0, 0.0, 1.0)
+    assert ctrl.integral == 0.0
+
+
+def test_integrator_holds_while_the_drive_delivers_less_than_commanded():
+    """Anti-windup on the drive: the measured T2 lags the command (3 steps back) by more than the tolerance."""
+    p = ControllerParams(friction_compensation=False, saturation_tolerance=1000.0)
+    ctrl = Controller(p, SetpointParams(setpoint_values=(10.0,)), 0.01)
+    for k in range(10):                      # the drive delivers what was asked: integrates
+        ctrl.step(0.0, 0.0, k * 0.01, t2_measured=ctrl.s.x[6])
+    held = ctrl.integral
+    assert held == pytest.approx(10 * 10.0 * 0.01)
+    for k in range(10, 20):                  # the drive is stuck at zero torque: holds
+        ctrl.step(0.0, 0.0, k * 0.01, t2_measured=0.0)
+    assert ctrl.integral == held

@@ -26,8 +26,9 @@ from typing import Any, Mapping
 
 import yaml
 
-from .params import (ControllerParams, DriveParams, DrillstringParams, FrictionParams, InitialState,
-                     ParameterError, SetpointParams, StartGateParams, TimingParams, from_mapping)
+from .params import (CompensatorParams, ControllerParams, DriveParams, DrillstringParams, FrictionParams,
+                     InitialState, NoiseParams, ObserverParams, ParameterError, SetpointParams, StartGateParams,
+                     TimingParams, from_mapping)
 from .twin import TwinConfig
 from .wiring import TWIN
 
@@ -173,10 +174,16 @@ def twin_config(records: dict[str, dict[type, Any]]) -> TwinConfig:
         if (other.rate_hz, other.duration_s) != (timing.rate_hz, timing.duration_s):
             raise ConfigError(f'{node} runs at rate_hz={other.rate_hz}, duration_s={other.duration_s} '
                               f'but plant at rate_hz={timing.rate_hz}, duration_s={timing.duration_s}')
-    return TwinConfig(drillstring=plant[DrillstringParams], friction=plant[FrictionParams],
+    model = records['friction_compensator'][DrillstringParams]
+    if ctrl[DrillstringParams] != model:
+        raise ConfigError('controller and friction_compensator assume different drillstrings (j1, j2, c1, c2, k): '
+                          'give both the same model')
+    return TwinConfig(drillstring=plant[DrillstringParams], drillstring_model=model, friction=plant[FrictionParams],
                       friction_model=records['friction_compensator'][FrictionParams],
                       initial=plant[InitialState], drive=records['top_drive'][DriveParams],
-                      controller=ctrl[ControllerParams], setpoint=ctrl[SetpointParams], timing=timing)
+                      controller=ctrl[ControllerParams], setpoint=ctrl[SetpointParams], timing=timing,
+                      noise=plant[NoiseParams], compensator=records['friction_compensator'][CompensatorParams],
+                      observer=records['friction_compensator'][ObserverParams])
 
 
 def ros_parameter_file(records: dict[str, dict[type, Any]], namespace: str = 'drill') -> dict[str, Any]:

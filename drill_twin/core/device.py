@@ -102,7 +102,7 @@ class DeviceState:
         ref = reference(device)
         self._step = compiled_step(ref, device.finite_state) if ref is not None else None
         self.dt = dt
-        self.records = dict(records)
+        self.records = {**{cls: cls() for cls in device.records}, **records}   # a record not given: its defaults
         self.p = device.pack(self.records, dt)
         self.x = device.initial(self.records, dt)
         self.u = np.zeros(len(device.inputs))

@@ -5,9 +5,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .controller import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
+from .compensator import COMPENSATOR_MODES, CompensatorParams
+from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
 from .drive import DriveParams
 from .friction import FrictionParams
+from .noise import NoiseParams
+from .observer import ObserverParams
 from .plant import DrillstringParams, InitialState
 from .setpoint import INTERPOLATIONS, SetpointParams
 from .spec import ParameterError, Spec, from_mapping, param, spec_of, validate_value
@@ -16,7 +19,7 @@ __all__ = [
     'Spec', 'param', 'ParameterError', 'spec_of', 'validate_value', 'from_mapping',
     'DrillstringParams', 'FrictionParams', 'InitialState', 'DriveParams', 'SetpointParams',
     'ControllerParams', 'TimingParams', 'StartGateParams', 'CLOCK_MODES', 'CONTROLLER_MODES',
-    'ERROR_SIGNS', 'INTERPOLATIONS',
+    'ERROR_SIGNS', 'INTERPOLATIONS', 'NoiseParams', 'ObserverParams', 'CompensatorParams', 'COMPENSATOR_MODES',
 ]
 
 CLOCK_MODES = ('lockstep', 'realtime')

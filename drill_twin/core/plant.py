@@ -17,6 +17,7 @@ import numpy as np
 from .device import Device, Records, Signal
 from .friction import FrictionParams, friction_vector, t_lob
 from .jit import device_kernel, kernel, large_kernel
+from .noise import NoiseParams, normal_pair, seed_state
 from .spec import PAPER, param
 
 RTOL = 1e-10
@@ -132,18 +133,19 @@ class InitialState:
 SPEED_BOUND = 1000.0     # [rad/s] readers clamp speeds to this (~9500 rpm: no drillstring turns faster)
 TORQUE_BOUND = 1.0e6     # [N m] readers clamp torques to this (70x the drive's 14.4 kN m)
 
-# --- the device: x = (phi1, omega1, phi, omega2, h, t2_applied), u = (T2 delivered,)
-#     p = (dt, J1, J2, C1, C2, k, T_d, alpha1, alpha2, alpha3)
+# --- the device: x = (phi1, omega1, phi, omega2, h, t2_applied, noise state, Omega2 measured, T2 measured),
+#     u = (T2 delivered,), p = (dt, J1, J2, C1, C2, k, T_d, alpha1, alpha2, alpha3, sigma_Omega2, sigma_T2)
 
 
 def pack(records: Records, dt: float) -> np.ndarray:
-    d, f = records[DrillstringParams], records[FrictionParams]
-    return np.array((dt, d.j1, d.j2, d.c1, d.c2, d.k, *friction_vector(f)))
+    d, f, n = records[DrillstringParams], records[FrictionParams], records[NoiseParams]
+    return np.array((dt, d.j1, d.j2, d.c1, d.c2, d.k, *friction_vector(f), n.sigma_omega2, n.sigma_t2))
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
     s = records[InitialState]
-    return np.array((0.0, s.omega1_0, s.phi_0, s.omega2_0, dt, 0.0))
+    return np.array((0.0, s.omega1_0, s.phi_0, s.omega2_0, dt, 0.0, seed_state(records[NoiseParams].noise_seed),
+                     s.omega2_0, 0.0))
 
 
 @device_kernel
@@ -157,6 +159,10 @@ def update(t, x, u, p):
     x[3] = omega2
     x[4] = h
     x[5] = u[0]
+    state, z1, z2 = normal_pair(x[6])   # drawn every step, so the noise does not depend on sigma's being 0
+    x[6] = state
+    x[7] = omega2 + p[10] * z1
+    x[8] = u[0] + p[11] * z2
 
 
 @device_kernel
@@ -167,16 +173,20 @@ def output(x, p, y):
     y[3] = x[3]
     y[4] = x[5]
     y[5] = t_lob(x[1], p[6], p[7], p[8], p[9])
+    y[6] = x[7]
+    y[7] = x[8]
 
 
 PLANT = Device(
     name='plant', description='the drillstring, Eqs. (1)-(2), integrated with DP5(4) inside each step',
-    records=(DrillstringParams, FrictionParams, InitialState),
+    records=(DrillstringParams, FrictionParams, InitialState, NoiseParams),
     inputs=('t2_delivered',),
     outputs=(Signal('phi1', 'rad', 'bit angle', 1e12), Signal('phi2', 'rad', 'rotary table angle', 1e12),
              Signal('omega1', 'rad/s', 'bit speed', SPEED_BOUND),
              Signal('omega2', 'rad/s', 'rotary table speed', SPEED_BOUND),
              Signal('t2_applied', 'N m', 'table torque T2 applied over the step that ended here', TORQUE_BOUND),
-             Signal('t_lob', 'N m', 'torque on bit T_lob(Omega1) of the rock at this sample', TORQUE_BOUND)),
-    state=('phi1', 'omega1', 'phi', 'omega2', 'h', 't2_applied'),
+             Signal('t_lob', 'N m', 'torque on bit T_lob(Omega1) of the rock at this sample', TORQUE_BOUND),
+             Signal('omega2_measured', 'rad/s', 'table speed as a rig measures it: Omega2 + noise', SPEED_BOUND),
+             Signal('t2_measured', 'N m', 'table torque as a rig measures it: T2 applied + noise', TORQUE_BOUND)),
+    state=('phi1', 'omega1', 'phi', 'omega2', 'h', 't2_applied', 'noise_state', 'omega2_measured', 't2_measured'),
     pack=pack, initial=initial, update=update, output=output)

@@ -29,8 +29,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from .device import NonFiniteStateError
-from .params import (ControllerParams, DriveParams, DrillstringParams, FrictionParams, InitialState,
-                     SetpointParams, TimingParams)
+from .params import (CompensatorParams, ControllerParams, DriveParams, DrillstringParams, FrictionParams,
+                     InitialState, NoiseParams, ObserverParams, SetpointParams, TimingParams)
 from .schedule import compiled_loop
 from .wiring import TWIN, Wiring
 
@@ -44,22 +44,30 @@ class TwinConfig:
     drillstring: DrillstringParams = field(default_factory=DrillstringParams)
     friction: FrictionParams = field(default_factory=FrictionParams)          # the rock (plant)
     friction_model: FrictionParams = field(default_factory=FrictionParams)    # what the compensator assumes
+    drillstring_model: DrillstringParams = field(default_factory=DrillstringParams)  # what observer, controller assume
     initial: InitialState = field(default_factory=InitialState)
     drive: DriveParams = field(default_factory=DriveParams)
     controller: ControllerParams = field(default_factory=ControllerParams)
     setpoint: SetpointParams = field(default_factory=SetpointParams)
     timing: TimingParams = field(default_factory=lambda: TimingParams(clock_mode='lockstep'))
+    noise: NoiseParams = field(default_factory=NoiseParams)                   # on the measured Omega2, T2
+    compensator: CompensatorParams = field(default_factory=CompensatorParams)
+    observer: ObserverParams = field(default_factory=ObserverParams)
 
     def device_records(self, wiring: Wiring = TWIN) -> dict[str, dict[type, Any]]:
         """Per device of ``wiring``, its records from this config (the compensator's FrictionParams is
         ``friction_model``; a record type this config does not hold gets its defaults)."""
         by_type = {DrillstringParams: self.drillstring, FrictionParams: self.friction, InitialState: self.initial,
                    DriveParams: self.drive, ControllerParams: self.controller, SetpointParams: self.setpoint,
-                   TimingParams: self.timing}
+                   TimingParams: self.timing, NoiseParams: self.noise, CompensatorParams: self.compensator,
+                   ObserverParams: self.observer}
         out = {n: {cls: by_type.get(cls) or cls() for cls in (TimingParams, *d.records)}
                for n, d in wiring.devices.items()}
         if 'friction_compensator' in out:
             out['friction_compensator'][FrictionParams] = self.friction_model
+        for name in ('friction_compensator', 'controller'):
+            if name in out and DrillstringParams in out[name]:
+                out[name][DrillstringParams] = self.drillstring_model
         return out
 
 

@@ -160,7 +160,9 @@ TWIN = Wiring(
     topics=(
         Topic('joint_states', 'plant', ('rotary_table', 'bit'), position=('phi2', 'phi1'),
               velocity=('omega2', 'omega1'), effort=('t2_applied', 't_lob')),
-        Topic('friction_estimate', 'friction_compensator', ('bit',), effort=('t_lob_hat',)),
+        Topic('measurements', 'plant', ('rotary_table',), velocity=('omega2_measured',), effort=('t2_measured',)),
+        Topic('friction_estimate', 'friction_compensator', ('bit', 'drillstring_twist'),
+              velocity=('omega1_hat', 'twist_rate_hat'), effort=('t_lob_hat', 'string_torque_hat')),
         Topic('torque_command', 'controller', ('rotary_table',), velocity=('omega_ref',), effort=('t2_command',)),
         Topic('top_drive/state', 'top_drive', ('rotary_table',), effort=('t2_delivered',)),
         Topic('top_drive/armature', 'top_drive', ('armature_current', 'armature_voltage'),

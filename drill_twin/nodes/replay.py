@@ -30,6 +30,7 @@ from sensor_msgs.msg import JointState
 from ..bag.reader import Bag, BagError, open_bag
 from ..interface.door import step_of
 from ..interface.qos import Qos
+from ..core.wiring import TWIN
 from ..interface.topics import CLOCK, ROS_CLOCK, clock_topic
 from ..wire import JointStateLayout, encode_clock
 from . import qos
@@ -100,7 +101,9 @@ class Replayer:
             js = bag.find('/joint_states')
             if js is None:
                 raise NodeExit(EXIT_BAD_PARAMETER, f'{bag.path}: no */joint_states to re-drive with')
-            topics = {js.name} | ({clock} if clock is not None else set())
+            prefix = js.name.rsplit('/', 1)[0]   # every topic of the clock source (the plant), as the wiring says
+            topics = {f'{prefix}/{t.name}' for t in TWIN.published_by(TWIN.clock_source)} \
+                | ({clock} if clock is not None else set())
             self.command_topic = js.name.rsplit('/', 1)[0] + '/torque_command'
         if args.no_clock:
             topics -= {clock, ROS_CLOCK}

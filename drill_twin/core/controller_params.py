@@ -1,0 +1,68 @@
+"""Parameters of the controller device: the paper's PI, the common limits, and the tuning of the
+surface-only laws (defaults derived from the paper's string, Table 1)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .spec import PAPER, ParameterError, param
+
+CONTROLLER_MODES = ('pi', 'open_loop', 'soft_torque', 'z_torque', 'lqr')
+ERROR_SIGNS = ('reference_minus_measured', 'paper')
+FAIR = "paper: none (studies: the same for every mode, drill_twin.study.cells.FAIR)"
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Speed controller: mode, the paper's PI, common limits, and each surface-only law's tuning."""
+
+    mode: str = param('pi', '-', "'pi': the paper's T2 = C2 Omega_ref + u on the true Omega1; 'open_loop': "
+                      "T2 = C2 Omega_ref (paper Fig. 5); 'soft_torque', 'z_torque', 'lqr': surface-only laws",
+                      'seed, Sections 4-5; issue 7', choices=CONTROLLER_MODES, runtime=True)
+    kp: float = param(2.0, 'N m s/rad', 'k_p: proportional gain', 'seed, Section 5', min=0.0, runtime=True)
+    ki: float = param(9.0, 'N m/rad', 'k_i: integral gain', 'seed, Section 5', min=0.0, runtime=True)
+    c2_feedforward: float = param(425.0, 'N m s/rad', 'C2 used in the feedforward C2 Omega_ref of Eq. (3)',
+                                  PAPER, min=0.0, runtime=True)
+    error_sign: str = param('reference_minus_measured', '-',
+                            "'reference_minus_measured': e = Omega_ref - Omega1 (stabilising); "
+                            "'paper': e = Omega1 - Omega_ref as printed (positive feedback)",
+                            'MODEL-NOTES: known problems', choices=ERROR_SIGNS, runtime=True)
+    friction_compensation: bool = param(True, '-', 'add the friction estimate T_lob_hat to the command',
+                                        'seed, Section 3', runtime=True)
+    torque_min: float = param(-14400.0, 'N m', 'lowest torque command (anti-windup clamp)',
+                              'drive: -n K_m I_max (studies: -10 kN m)', runtime=True)
+    torque_max: float = param(14400.0, 'N m', 'highest torque command (anti-windup clamp)',
+                              'drive: n K_m I_max (studies: 10 kN m)', runtime=True)
+    setpoint_ramp: float = param(0.0, 'rad/s^2', 'fastest change of the Omega_ref used (0: follow the profile '
+                                 'at once, as the paper)', FAIR, min=0.0, max=1e6, runtime=True)
+    saturation_tolerance: float = param(0.0, 'N m', 'anti-windup: the integrator holds while the measured '
+                                        'T2 falls short of the command by more than this (0: off, as the paper)',
+                                        FAIR, min=0.0, max=1e6, runtime=True)
+    soft_kp: float = param(0.0, 'N m s/rad', 'soft_torque: proportional gain on Omega_ref - Omega2 (with C2 '
+                           'the top acts as a damper of about sqrt(k J1) = 421 N m s/rad)',
+                           'derived: sqrt(k J1) - C2 ~ 0', min=0.0, runtime=True)
+    soft_ki: float = param(2700.0, 'N m/rad', 'soft_torque: integral gain (about J2 w^2 at the string mode '
+                           'w = sqrt(k/J1): cancels the table inertia there)', 'derived: 2122 * 473/374',
+                           min=0.0, runtime=True)
+    z_impedance: float = param(421.0, 'N m s/rad', "z_torque: string impedance Z = sqrt(k J1)",
+                               'derived: sqrt(473 * 374)', min=0.0, min_exclusive=True, runtime=True)
+    z_speed_gain: float = param(10.0, '1/s', 'z_torque: bandwidth of its table speed loop', 'chosen',
+                                min=0.0, min_exclusive=True, runtime=True)
+    z_bandwidth: float = param(20.0, 'rad/s', 'z_torque: bandwidth of its top-end string torque estimate',
+                               'chosen', min=0.0, min_exclusive=True, max=1e4, runtime=True)
+    z_mean_time_constant: float = param(10.0, 's', 'z_torque: time constant of the mean string torque',
+                                        'chosen', min=0.0, min_exclusive=True, runtime=True)
+    lqr_design_slope: float = param(-520.0, 'N m s/rad', 'lqr: friction slope dT_lob/dOmega1 the design assumes '
+                                    '(negative: Stribeck)', 'chosen (studies)', min=-1e5, max=1e5)
+    lqr_q_twist: float = param(1.0, '1/rad^2', 'lqr: weight on the twist error', 'chosen (studies)', min=0.0)
+    lqr_q_omega1: float = param(1.0, 's^2/rad^2', 'lqr: weight on the bit speed error', 'chosen (studies)',
+                                min=0.0)
+    lqr_q_omega2: float = param(1.0, 's^2/rad^2', 'lqr: weight on the table speed error', 'chosen (studies)',
+                                min=0.0)
+    lqr_q_integral: float = param(1.0, '1/rad^2', 'lqr: weight on the integral of the bit speed error',
+                                  'chosen (studies)', min=0.0)
+    lqr_torque_scale: float = param(1000.0, 'N m', 'lqr: torque that costs as much as a unit state error',
+                                    'chosen (studies)', min=0.0, min_exclusive=True)
+
+    def check(self) -> None:
+        if not self.torque_min < self.torque_max:
+            raise ParameterError(f'torque_min={self.torque_min!r} must be below torque_max={self.torque_max!r}')

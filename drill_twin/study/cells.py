@@ -1,0 +1,104 @@
+"""One study cell: its twin configuration, its monolithic run, and its row of metrics (pure, no I/O).
+
+Metrics, over a run of duration T (each column's unit in its name):
+
+- ``severity``: stick-slip severity (max - min) / (2 mean) of Omega1 over the last 50 s;
+- ``stuck_fraction``: share of the last 50 s with |Omega1| < 0.1 rad/s;
+- ``min_omega1_late_rad_s``: lowest Omega1 over the last 50 s;
+- ``stick_slip_free``: min_omega1_late >= 0.1 rad/s and severity < 0.1 (issue 7's criterion);
+- ``settling_time_s``: time until Omega1 last leaves Omega_ref +- 5 %; nan = not settled (outside the band
+  in the last second);
+- ``peak_t2_n_m``: largest |T2| applied to the table;
+- ``omega1_hat_rms_error_rad_s``, ``t_lob_hat_rms_error_n_m``: RMS of the observer's estimate minus the
+  truth after 10 s (the Omega1 estimate is the observer's in every mode; T_lob_hat is the compensator's);
+- ``omega1_hat_rms_error_pct``, ``t_lob_hat_rms_error_pct``: the same relative to Omega_ref and to the mean T_lob.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..analysis.metrics import settling_time, stick_slip_severity, stuck_fraction
+from ..core.params import (CompensatorParams, ControllerParams, FrictionParams, NoiseParams, SetpointParams,
+                           TimingParams)
+from ..core.summary import STUCK_SPEED
+from ..core.twin import NonFiniteStateError, TwinConfig, run_monolithic
+from .spec import Cell, StudySpec
+
+LATE_S = 50.0          # [s] the window of the stick-slip metrics: the run's last 50 s
+ESTIMATE_AFTER_S = 10.0
+SEVERITY_MAX = 0.1
+NOMINAL = FrictionParams()
+# every controller of a study gets the same limits unless its controller_params say otherwise (issue 7)
+FAIR = {'torque_min': -10000.0, 'torque_max': 10000.0, 'setpoint_ramp': 1.0, 'saturation_tolerance': 1000.0}
+
+
+def cell_config(spec: StudySpec, cell: Cell) -> TwinConfig:
+    """The twin of one cell: a step to Omega_ref at t = 0 (the controller's ramp shapes it)."""
+    rock = replace(NOMINAL, t_d=NOMINAL.t_d * cell.t_d_scale)
+    model = replace(rock, t_d=rock.t_d * cell.friction_model_scale)
+    controller = ControllerParams(mode=cell.controller, **{**FAIR, **spec.controller_params.get(cell.controller, {})})
+    noise = NoiseParams(sigma_omega2=spec.sigma_omega2, sigma_t2=spec.sigma_t2, noise_seed=spec.noise_seed) \
+        if cell.noise else NoiseParams()
+    return TwinConfig(friction=rock, friction_model=model, controller=controller,
+                      setpoint=SetpointParams(setpoint_values=(cell.omega_ref,)),
+                      timing=TimingParams(clock_mode='lockstep', rate_hz=spec.rate_hz, duration_s=spec.duration_s),
+                      noise=noise, compensator=CompensatorParams(mode=cell.compensator))
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
+
+
+def metrics(run: Any, omega_ref: float) -> dict[str, Any]:
+    """The metric columns (module docstring) of one run."""
+    t, w = run.t, run.omega1
+    late = t >= t[-1] - LATE_S
+    after = t >= ESTIMATE_AFTER_S
+    severity = stick_slip_severity(w[late])
+    lowest = float(np.min(w[late]))
+    w_err = _rms(run.omega1_hat[after] - w[after])
+    t_err = _rms(run.t_lob_hat[after] - run.t_lob[after])
+    mean_t_lob = float(np.mean(np.abs(run.t_lob[after]))) if after.any() else math.nan
+    return {
+        'severity': severity,
+        'stuck_fraction': stuck_fraction(w[late]),
+        'min_omega1_late_rad_s': lowest,
+        'stick_slip_free': bool(lowest >= STUCK_SPEED and math.isfinite(severity) and abs(severity) < SEVERITY_MAX),
+        'settling_time_s': settling_time(t, w, omega_ref, 0.05, t[0]),
+        'peak_t2_n_m': float(np.max(np.abs(run.t2_applied))),
+        'omega1_hat_rms_error_rad_s': w_err,
+        'omega1_hat_rms_error_pct': 100.0 * w_err / abs(omega_ref) if omega_ref else math.nan,
+        't_lob_hat_rms_error_n_m': t_err,
+        't_lob_hat_rms_error_pct': 100.0 * t_err / mean_t_lob if mean_t_lob else math.nan,
+    }
+
+
+METRICS = ('severity', 'stuck_fraction', 'min_omega1_late_rad_s', 'stick_slip_free', 'settling_time_s',
+           'peak_t2_n_m', 'omega1_hat_rms_error_rad_s', 'omega1_hat_rms_error_pct', 't_lob_hat_rms_error_n_m',
+           't_lob_hat_rms_error_pct')
+AXES = ('omega_ref_rad_s', 't_d_scale', 't_d_n_m', 'controller', 'compensator', 'friction_model_scale', 'noise')
+
+
+def run_cell(spec: StudySpec, cell: Cell) -> dict[str, Any]:
+    """The table row of one cell: its axes, its metrics, and ``error`` (empty, or why the run failed)."""
+    row: dict[str, Any] = {'cell': cell.index, 'omega_ref_rad_s': cell.omega_ref, 't_d_scale': cell.t_d_scale,
+                           't_d_n_m': NOMINAL.t_d * cell.t_d_scale, 'controller': cell.controller,
+                           'compensator': cell.compensator, 'friction_model_scale': cell.friction_model_scale,
+                           'noise': cell.noise}
+    try:
+        row.update({k: (v if isinstance(v, bool) else float(v))
+                    for k, v in metrics(run_monolithic(cell_config(spec, cell)), cell.omega_ref).items()})
+        row['error'] = ''
+    except NonFiniteStateError as exc:
+        row.update({m: (False if m == 'stick_slip_free' else math.nan) for m in METRICS})
+        row['error'] = str(exc)
+    return row
+
+
+def run_cells(spec: StudySpec, cells: list[Cell]) -> list[dict[str, Any]]:
+    """A batch of cells (the unit of work sent to a worker)."""
+    return [run_cell(spec, c) for c in cells]

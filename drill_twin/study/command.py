@@ -1,0 +1,70 @@
+"""``drill-twin study SPEC.yaml``: run a study's grid and write its table and maps."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from .output import heat_maps, write_csv, write_parquet
+from .runner import Bar, run_dask, run_local
+from .spec import StudySpec, load
+
+
+def run_study(spec: StudySpec, scheduler: Any = None, workers: int | None = None,
+              progress: bool = False) -> list[dict[str, Any]]:
+    """Every cell's row, in cell order: on a Dask cluster when ``scheduler`` is given, else locally."""
+    bar = Bar(spec.name) if progress else None
+    cells = spec.cells()
+    if scheduler is not None:
+        return run_dask(spec, cells, scheduler, bar)
+    return run_local(spec, cells, workers, bar)
+
+
+def summary(rows: list[dict[str, Any]]) -> list[str]:
+    """Per controller and compensator: how many cells are stick-slip free, and failed runs."""
+    free, total = Counter(), Counter()
+    for r in rows:
+        key = (r['controller'], r['compensator'])
+        total[key] += 1
+        free[key] += bool(r['stick_slip_free'])
+    lines = [f'  {c:<12} {comp:<9} stick-slip free in {free[(c, comp)]:>5} of {total[(c, comp)]:>5} cells'
+             for c, comp in total]
+    failed = sum(1 for r in rows if r['error'])
+    if failed:
+        lines.append(f'  {failed} cell(s) failed (see the error column)')
+    return lines
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    spec = load(Path(args.spec))
+    out = Path(args.out or f'results/studies/{spec.name}')
+    out.mkdir(parents=True, exist_ok=True)
+    where = f'the Dask cluster at {args.scheduler}' if args.scheduler else f'{args.workers or "every"} local core(s)'
+    print(f'study {spec.name}: {spec.size} cells of {spec.duration_s:g} s on {where}', file=sys.stderr)
+    start = time.monotonic()
+    rows = run_study(spec, args.scheduler, args.workers, progress=not args.quiet)
+    elapsed = time.monotonic() - start
+    written = [write_csv(rows, out / 'cells.csv'), write_parquet(rows, out / 'cells.parquet')]
+    if not args.no_plots:
+        written += heat_maps(rows, out)
+    print(f'{len(rows)} cells in {elapsed:.1f} s', *summary(rows), sep='\n')
+    for p in written:
+        print(f'  wrote {p}')
+    return 1 if any(r['error'] for r in rows) else 0
+
+
+def add_parser(sub: Any) -> None:
+    s = sub.add_parser('study', help='run a grid of monolithic cells (local cores or a Dask cluster)',
+                       description='Run a study: every cell of the grid in SPEC through the monolithic loop; '
+                                   'writes cells.csv, cells.parquet and heat maps. Example: drill-twin study '
+                                   'studies/surface_control.yaml --scheduler tcp://10.0.0.5:8786')
+    s.add_argument('spec', help='study spec (YAML): see studies/*.yaml')
+    s.add_argument('--out', help='output directory (default: results/studies/<name>)')
+    s.add_argument('--workers', type=int, help='local processes (default: one per core)')
+    s.add_argument('--scheduler', help='address of a Dask scheduler, e.g. tcp://host:8786 (default: local cores)')
+    s.add_argument('--no-plots', action='store_true', help='table only, no heat maps')
+    s.add_argument('--quiet', action='store_true', help='no progress bar')
+    s.set_defaults(func=cmd_study)

@@ -1,0 +1,163 @@
+"""A study specification (``drill-twin study SPEC.yaml``): its grid, read and checked completely before
+any cell runs. Example::
+
+    study:
+      name: surface_control
+      duration_s: 150.0              # [s] each cell
+      rate_hz: 100.0
+      omega_ref: {start: 0.5, stop: 15.0, step: 0.5}   # [rad/s], or a list
+      t_d_scale: [0.7, 1.0, 1.3]     # rock's T_d as a multiple of the nominal 500 N m
+      controller: [pi, soft_torque, z_torque, lqr]
+      compensator: [observer, model] # where T_lob_hat comes from
+      friction_model_scale: [1.0]    # compensator's model T_d / rock's T_d (0.7, 1.3: +-30 % mismatch)
+      noise: [true]                  # measurement noise on Omega2, T2
+      sigma_omega2: 0.05             # [rad/s] when noise is on
+      sigma_t2: 50.0                 # [N m] when noise is on
+      controller_params: {lqr: {lqr_q_omega1: 1.0}}   # per mode, any controller parameter
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.config import NAME, ConfigError, _load_yaml
+from ..core.params import COMPENSATOR_MODES, CONTROLLER_MODES, ControllerParams, ParameterError, validate_value
+
+KEYS = {'name', 'description', 'duration_s', 'rate_hz', 'omega_ref', 't_d_scale', 'controller', 'compensator',
+        'friction_model_scale', 'noise', 'sigma_omega2', 'sigma_t2', 'noise_seed', 'controller_params'}
+MAX_CELLS = 10_000_000
+
+
+class SpecError(ConfigError):
+    """A study spec that cannot run; the message names the file, the key and what was expected."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of a study: every axis value (SI; T_d as a scale of the nominal)."""
+
+    index: int
+    omega_ref: float
+    t_d_scale: float
+    controller: str
+    compensator: str
+    friction_model_scale: float
+    noise: bool
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    name: str
+    description: str = ''
+    duration_s: float = 150.0
+    rate_hz: float = 100.0
+    omega_ref: tuple[float, ...] = (10.0,)
+    t_d_scale: tuple[float, ...] = (1.0,)
+    controller: tuple[str, ...] = ('pi',)
+    compensator: tuple[str, ...] = ('model',)
+    friction_model_scale: tuple[float, ...] = (1.0,)
+    noise: tuple[bool, ...] = (True,)
+    sigma_omega2: float = 0.05
+    sigma_t2: float = 50.0
+    noise_seed: int = 1
+    controller_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def cells(self) -> list[Cell]:
+        grid = itertools.product(self.controller, self.compensator, self.friction_model_scale, self.noise,
+                                 self.t_d_scale, self.omega_ref)
+        return [Cell(i, w, td, c, comp, fm, n) for i, (c, comp, fm, n, td, w) in enumerate(grid)]
+
+    @property
+    def size(self) -> int:
+        return math.prod(len(getattr(self, f)) for f in ('omega_ref', 't_d_scale', 'controller', 'compensator',
+                                                           'friction_model_scale', 'noise'))
+
+
+def _numbers(where: str, key: str, value: Any, lo: float, hi: float, lo_open: bool = False) -> tuple[float, ...]:
+    if isinstance(value, dict):
+        if set(value) != {'start', 'stop', 'step'}:
+            raise SpecError(f'{where}{key}: a range needs exactly start, stop, step (got {sorted(value)})')
+        start, stop, step = (_numbers(where, f'{key}.{k}', [value[k]], -1e9, 1e9)[0] for k in ('start', 'stop', 'step'))
+        if step <= 0 or stop < start:
+            raise SpecError(f'{where}{key}: expected step > 0 and stop >= start (got {value})')
+        value = np.round(np.arange(start, stop + step * 1e-9, step), 12).tolist()
+    if not isinstance(value, (list, tuple)):
+        value = [value]
+    if not value:
+        raise SpecError(f'{where}{key}: empty (the grid would have no cells)')
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise SpecError(f'{where}{key}: {v!r} is not a finite number')
+        if v < lo or v > hi or (lo_open and v == lo):
+            raise SpecError(f"{where}{key}: {v!r} outside {'(' if lo_open else '['}{lo}, {hi}]")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _choices(where: str, key: str, value: Any, allowed: tuple) -> tuple:
+    value = value if isinstance(value, (list, tuple)) else [value]
+    if not value:
+        raise SpecError(f'{where}{key}: empty (the grid would have no cells)')
+    for v in value:
+        if v not in allowed or isinstance(v, bool) != isinstance(allowed[0], bool):
+            raise SpecError(f"{where}{key}: unknown {v!r} (expected one of {', '.join(map(str, allowed))})")
+    return tuple(value)
+
+
+def parse(data: Any, where: str = '') -> StudySpec:
+    """A StudySpec from the YAML mapping, or SpecError naming the first problem."""
+    if not isinstance(data, dict) or set(data) != {'study'} or not isinstance(data['study'], dict):
+        raise SpecError(f'{where}expected a single top-level key "study" holding a mapping')
+    s = data['study']
+    unknown = sorted(set(s) - KEYS)
+    if unknown:
+        raise SpecError(f"{where}unknown key(s) {', '.join(map(str, unknown))} (allowed: {', '.join(sorted(KEYS))})")
+    name = s.get('name', 'study')
+    if not isinstance(name, str) or not NAME.fullmatch(name) or set(name) == {'.'}:
+        raise SpecError(f'{where}name={name!r} must be a file name: letters, digits, _ . -')
+    kw: dict[str, Any] = {'name': name, 'description': str(s.get('description', ''))}
+    kw['duration_s'] = _numbers(where, 'duration_s', s.get('duration_s', 150.0), 0.0, 1e6, lo_open=True)[0]
+    kw['rate_hz'] = _numbers(where, 'rate_hz', s.get('rate_hz', 100.0), 1.0, 10000.0)[0]
+    kw['omega_ref'] = _numbers(where, 'omega_ref', s.get('omega_ref', [10.0]), -100.0, 100.0)
+    kw['t_d_scale'] = _numbers(where, 't_d_scale', s.get('t_d_scale', [1.0]), 0.0, 100.0)
+    kw['friction_model_scale'] = _numbers(where, 'friction_model_scale', s.get('friction_model_scale', [1.0]),
+                                          0.0, 100.0)
+    kw['controller'] = _choices(where, 'controller', s.get('controller', ['pi']), CONTROLLER_MODES)
+    kw['compensator'] = _choices(where, 'compensator', s.get('compensator', ['model']), COMPENSATOR_MODES)
+    kw['noise'] = _choices(where, 'noise', s.get('noise', [True]), (True, False))
+    kw['sigma_omega2'] = _numbers(where, 'sigma_omega2', s.get('sigma_omega2', 0.05), 0.0, 100.0)[0]
+    kw['sigma_t2'] = _numbers(where, 'sigma_t2', s.get('sigma_t2', 50.0), 0.0, 1e5)[0]
+    seed = s.get('noise_seed', 1)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 31:
+        raise SpecError(f'{where}noise_seed: {seed!r} is not an integer in [0, 2^31)')
+    kw['noise_seed'] = seed
+    overrides = s.get('controller_params') or {}
+    if not isinstance(overrides, dict):
+        raise SpecError(f'{where}controller_params: expected a mapping of controller mode to parameters')
+    allowed = {f.name for f in fields(ControllerParams)} - {'mode'}
+    for mode, values in overrides.items():
+        _choices(where, 'controller_params', [mode], CONTROLLER_MODES)
+        if not isinstance(values, dict):
+            raise SpecError(f'{where}controller_params.{mode}: expected a mapping of parameter to value')
+        for k, v in values.items():
+            if k not in allowed:
+                raise SpecError(f"{where}controller_params.{mode}: unknown parameter {k!r}")
+            try:
+                validate_value(ControllerParams, k, v)
+            except ParameterError as exc:
+                raise SpecError(f'{where}controller_params.{mode}: {exc}') from None
+    kw['controller_params'] = {m: dict(v) for m, v in overrides.items()}
+    spec = StudySpec(**kw)
+    if spec.size > MAX_CELLS:
+        raise SpecError(f'{where}{spec.size} cells: more than {MAX_CELLS}')
+    return spec
+
+
+def load(path: Path) -> StudySpec:
+    return parse(_load_yaml(Path(path)), f'{path}: ')

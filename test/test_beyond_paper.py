@@ -1,0 +1,152 @@
+"""Issue 7's devices: surface measurement noise, the surface-only observer, the new controllers (stable on
+the code's own linearised loop, stick-slip free where the maps say), and a study cell through the
+four-process twin equal to the monolithic loop."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+
+from drill_twin.core.config import load_scenario, resolve, twin_config
+from drill_twin.core.params import ControllerParams, NoiseParams, SetpointParams, TimingParams
+from drill_twin.core.twin import TwinConfig, run_monolithic
+from drill_twin.core.wiring import TWIN
+from drill_twin.launcher import run_scenario
+from drill_twin.study.cells import cell_config
+from drill_twin.study.spec import Cell, parse
+
+SPEC = parse({'study': {'name': 't', 'duration_s': 150.0,   # noise 0.05 rad/s, 50 N m, seed 1
+                        'controller_params': {'lqr': {'friction_compensation': False}}}})
+
+
+def cell(controller='lqr', omega_ref=10.0, t_d_scale=1.0, compensator='observer', noise=True) -> TwinConfig:
+    return cell_config(SPEC, Cell(0, omega_ref, t_d_scale, controller, compensator, 1.0, noise))
+
+
+def test_noise_is_white_gaussian_with_the_set_deviations_and_repeatable_from_its_seed():
+    cfg = replace(cell('open_loop', compensator='model'), noise=NoiseParams(0.05, 50.0, 7))
+    run = run_monolithic(cfg)
+    dw = (run.omega2_measured - run.omega2)[1:]
+    dt2 = (run.t2_measured - run.t2_applied)[1:]
+    assert dw.std() == pytest.approx(0.05, rel=0.03) and abs(dw.mean()) < 0.002
+    assert dt2.std() == pytest.approx(50.0, rel=0.03) and abs(dt2.mean()) < 2.0
+    assert abs(np.corrcoef(dw[:-1], dw[1:])[0, 1]) < 0.03 and abs(np.corrcoef(dw, dt2)[0, 1]) < 0.03
+    again = run_monolithic(cfg)
+    other = run_monolithic(replace(cfg, noise=NoiseParams(0.05, 50.0, 8)))
+    assert again.data.tobytes() == run.data.tobytes()
+    assert not np.array_equal(other.omega2_measured, run.omega2_measured)
+    quiet = run_monolithic(replace(cfg, noise=NoiseParams()))   # open loop: the truth never sees the noise
+    assert quiet.omega1.tobytes() == run.omega1.tobytes()
+    assert np.array_equal(quiet.omega2_measured, quiet.omega2)
+
+
+@pytest.mark.parametrize('controller', ['pi', 'lqr'])
+def test_observer_tracks_the_bit_from_the_surface_with_noise_and_an_unknown_rock(controller):
+    """Rock 30 % above nominal, noise on: after 10 s Omega1_hat within 5 % RMS of Omega_ref, T_lob_hat
+    within 10 % RMS of T_lob."""
+    run = run_monolithic(cell(controller, 10.0, 1.3))
+    after = run.t >= 10.0
+    w_rms = np.sqrt(np.mean((run.omega1_hat - run.omega1)[after] ** 2))
+    t_rms = np.sqrt(np.mean((run.t_lob_hat - run.t_lob)[after] ** 2))
+    assert w_rms < 0.05 * 10.0
+    assert t_rms < 0.10 * np.mean(run.t_lob[after])
+    assert np.mean(run.t_lob[after]) == pytest.approx(1.3 * 500.0, rel=0.01)   # the rock is the unknown one
+
+
+def _step(states, ps, t):
+    """One Jacobi step of every device, through the devices' own update and output kernels."""
+    devices = TWIN.devices
+    values = {}
+    for name, d in devices.items():
+        y = np.zeros(len(d.outputs))
+        d.output(states[name], ps[name], y)
+        values.update(zip(d.output_names, y))
+    new = {}
+    for name, d in devices.items():
+        x = states[name].copy()
+        d.update(t, x, np.array([values[s] for s in TWIN.sources(name)]), ps[name])
+        new[name] = x
+    return new
+
+
+# states that are not dynamics: the bit angle (an integrator nobody reads), the integrator's step size,
+# the noise generator, the setpoint target and the command history's oldest entry
+CONSTANT = {'plant': ('phi1', 'h', 'noise_state'), 'controller': ('setpoint_target',)}
+
+
+def loop_eigenvalues(cfg: TwinConfig, settle_s: float = 120.0) -> np.ndarray:
+    """Eigenvalues of the whole discrete loop linearised (central differences) at the state reached."""
+    records = cfg.device_records()
+    dt = cfg.timing.dt
+    ps = {n: d.pack(records[n], dt) for n, d in TWIN.devices.items()}
+    states = {n: d.initial(records[n], dt) for n, d in TWIN.devices.items()}
+    for k in range(int(settle_s / dt)):
+        states = _step(states, ps, k * dt)
+    index = [(n, i) for n, d in TWIN.devices.items() for i, s in enumerate(d.state) if s not in CONSTANT.get(n, ())]
+    t = settle_s
+    jac = np.zeros((len(index), len(index)))
+    for j, (n, i) in enumerate(index):
+        h = 1e-6 * max(1.0, abs(states[n][i]))
+        plus = {m: x.copy() for m, x in states.items()}
+        minus = {m: x.copy() for m, x in states.items()}
+        plus[n][i] += h
+        minus[n][i] -= h
+        a, b = _step(plus, ps, t), _step(minus, ps, t)
+        jac[:, j] = [(a[m][r] - b[m][r]) / (2 * h) for m, r in index]
+    # a state that only holds itself and feeds nothing (another mode's, e.g. z_torque's filters under lqr)
+    # is no part of this loop: its column is a unit vector
+    unit = np.eye(len(index))
+    keep = [j for j in range(len(index)) if not np.array_equal(jac[:, j], unit[:, j])]
+    return np.linalg.eigvals(jac[np.ix_(keep, keep)])
+
+
+@pytest.mark.parametrize('controller, omega_ref, t_d_scale', [
+    ('pi', 10.0, 1.0), ('soft_torque', 5.0, 1.0), ('soft_torque', 10.0, 1.0), ('z_torque', 5.0, 1.0),
+    ('z_torque', 15.0, 1.3), ('lqr', 2.0, 1.0), ('lqr', 2.0, 1.3), ('lqr', 5.0, 0.7), ('lqr', 15.0, 1.3)])
+def test_each_controller_is_stable_on_the_linearised_loop(controller, omega_ref, t_d_scale):
+    eig = loop_eigenvalues(cell(controller, omega_ref, t_d_scale, noise=False))
+    assert np.max(np.abs(eig)) < 1.0 - 1e-5, sorted(np.abs(eig))[-3:]
+
+
+def test_the_paper_pi_is_unstable_on_the_linearised_loop_where_it_stick_slips():
+    """The same linearisation finds the negative friction slope: the paper's PI at 2 rad/s."""
+    eig = loop_eigenvalues(cell('pi', 2.0, 1.0, noise=False), settle_s=20.0)
+    assert np.max(np.abs(eig)) > 1.0
+
+
+@pytest.mark.parametrize('omega_ref, t_d_scale', [(2.0, 0.7), (2.0, 1.3), (5.0, 1.3), (10.0, 0.7), (15.0, 1.3)])
+def test_lqr_on_the_observer_keeps_the_bit_out_of_stick_slip(omega_ref, t_d_scale):
+    run = run_monolithic(cell('lqr', omega_ref, t_d_scale))
+    late = run.omega1[run.t >= 100.0]
+    assert late.min() >= 0.1
+    assert (late.max() - late.min()) / (2 * late.mean()) < 0.1
+    assert np.abs(run.t2_applied).max() <= 10000.0 + 1e-6
+
+
+def test_lqr_settles_the_bit_to_5_percent_of_10_rad_s_within_15_s():
+    run = run_monolithic(cell('lqr', 10.0, 1.0))
+    outside = np.nonzero(np.abs(run.omega1 - 10.0) > 0.5)[0]
+    assert run.t[outside[-1]] < 15.0
+
+
+def test_a_study_cell_through_four_processes_equals_the_monolithic_cell(tmp_path, ros_domain):
+    """lqr on the observer, noise on, rock 30 % above nominal: the lockstep twin, bit for bit."""
+    path = tmp_path / 'cell.yaml'
+    path.write_text(yaml.safe_dump({'scenario': {
+        'name': 'cell', 'duration_s': 12.0, 'clock_mode': 'lockstep',
+        'setpoint': {'times': [0.0], 'values': [5.0]},
+        'controller': {'mode': 'lqr', 'friction_compensation': False, 'setpoint_ramp': 1.0, 'torque_min': -10000.0, 'torque_max': 10000.0,
+                       'saturation_tolerance': 1000.0}, 'friction_compensator': {'mode': 'observer', 't_d': 650.0},
+        'plant': {'t_d': 650.0, 'sigma_omega2': 0.05, 'sigma_t2': 50.0, 'noise_seed': 3}}}))
+    scenario = load_scenario(path)
+    records = resolve(None, scenario)
+    mono = run_monolithic(twin_config(records))
+    result = run_scenario(scenario, records, tmp_path / 'run')
+    assert result.exit_code == 0, result.messages
+    cols = ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')
+    expected = np.column_stack([getattr(mono, c) for c in cols])
+    np.testing.assert_array_equal(result.samples[:, 0], np.arange(1201))
+    assert result.samples[:, 1:].tobytes() == np.ascontiguousarray(expected).tobytes()
+    assert np.abs(mono.t2_command).max() > 1000.0 and mono.omega1[-1] > 4.0   # the lqr drove this run
