@@ -150,3 +150,29 @@ def test_a_study_cell_through_four_processes_equals_the_monolithic_cell(tmp_path
     np.testing.assert_array_equal(result.samples[:, 0], np.arange(1201))
     assert result.samples[:, 1:].tobytes() == np.ascontiguousarray(expected).tobytes()
     assert np.abs(mono.t2_command).max() > 1000.0 and mono.omega1[-1] > 4.0   # the lqr drove this run
+
+
+def test_lqr_on_the_observer_in_realtime_with_noise_recorded_and_analysed(tmp_path, ros_domain):
+    """The shipped realtime scenario, 20 s: recorded, read back with rosbags, analysed by the CLI."""
+    import json
+    import subprocess
+
+    from rosbags.highlevel import AnyReader
+    from conftest import BIN, ROOT
+    scenario = replace(load_scenario(ROOT / 'scenarios' / 'surface_lqr_realtime.yaml'), duration_s=20.0)
+    bag = tmp_path / 'surface_lqr_realtime'
+    result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run', bag_dir=bag)
+    assert result.exit_code == 0, result.messages
+    with AnyReader([bag]) as reader:
+        topics = {c.topic: c for c in reader.connections}
+        est = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages([topics['/drill/friction_estimate']])]
+        meas = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages([topics['/drill/measurements']])]
+    assert est[-1].name == ['bit', 'drillstring_twist'] and 9.0 < est[-1].velocity[0] < 11.0   # Omega1_hat
+    assert len(meas) > 1500 and meas[-1].name == ['rotary_table']
+    r = subprocess.run([str(BIN / 'drill-twin'), 'analyze', str(bag), '--out', str(tmp_path / 'an'),
+                        '--window', '15:20'], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((tmp_path / 'an' / 'metrics.json').read_text())
+    assert metrics['window_s'] == [15.0, 20.0]
+    assert metrics['stick_slip_severity'] < 0.1 and metrics['stuck_fraction'] == 0.0
+    assert abs(metrics['bit_speed']['final_mean'] - 10.0) < 0.5

@@ -161,9 +161,12 @@ def test_a_flood_during_a_realtime_run_is_refused_and_leaves_the_bit_speed_alone
     assert after.sum() > 700, 'the monitor saw too little of the run'
     got = result.samples[after, 1 + JS_COLUMNS.index(SIGNALS.index('omega1'))]
     want = omega1[steps[after]]
-    # a realtime run holds an input now and then (jitter), so it follows the undisturbed run closely but
-    # not bit for bit: its mean bit speed over 12-20 s within 1 % of the undisturbed run's (10 rad/s)
-    assert abs(got.mean() - want.mean()) < 0.01 * 10.0, (got.mean(), want.mean(), np.abs(got - want).max())
+    # a realtime run holds an input now and then (jitter: beside a busy core its mean bit speed over 12-20 s
+    # drifted 1.5 % from the undisturbed monolithic run's), so it follows that run closely, not bit for bit:
+    # mean within 3 % of 10 rad/s, no sample more than 1.5 rad/s away (a torque from the flood would throw
+    # the bit by far more: the garbage holds torques up to 1e6 N m and speeds up to 1e3 rad/s)
+    assert abs(got.mean() - want.mean()) < 0.03 * 10.0, (got.mean(), want.mean(), np.abs(got - want).max())
+    assert np.abs(got - want).max() < 1.5, np.abs(got - want).max()
 
 
 @pytest.mark.parametrize('exe', ['recorder', *TWIN.names])

@@ -1,6 +1,7 @@
 """One command runs the paper's experiments through the four-process twin, records, analyses, reports."""
 from __future__ import annotations
 
+import csv
 import re
 import subprocess
 
@@ -20,7 +21,14 @@ def test_report_from_recorded_runs(tmp_path, ros_domain):
     text = (out / 'report.md').read_text()
     for fig in re.findall(r'!\[[^]]*\]\(([^)]+)\)', text):
         assert (out / fig).stat().st_size > 10_000, fig
-    assert len(re.findall(r'!\[', text)) == 6   # Figs. 5-7, all runs, the printed sign over 400 s, the map
+    # Figs. 5-7, all runs, the printed sign over 400 s, the map, and the surface-control heat maps (2)
+    assert len(re.findall(r'!\[', text)) == 8
+    # beyond the paper: each controller's count of free cells is that of the study table written beside it
+    with open(out / 'surface_control_cells.csv') as f:
+        cells = list(csv.DictReader(f))
+    for ctrl in ('pi', 'lqr'):
+        free = sum(c['stick_slip_free'] == 'True' for c in cells if (c['controller'], c['compensator']) == (ctrl, 'observer'))
+        assert f'| {ctrl} | observer | {free} of 150 |' in text, ctrl
     # the table's late-window bit-speed means are those of the recorded bags, read by rosbags
     store = get_typestore(Stores.ROS2_JAZZY)
     for run in RUNS:

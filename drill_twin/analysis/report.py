@@ -211,6 +211,8 @@ def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wa
               f'in the late window; "creeps": it never exceeds {par(S.CREEP_MAX, "rad/s")} there.',
               *_creep_lines(base),
               '']
+    from .report_beyond import section
+    lines += section(out_dir)
     report = out_dir / 'report.md'
     report.write_text('\n'.join(lines))
     return report
