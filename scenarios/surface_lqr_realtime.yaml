@@ -7,7 +7,7 @@ scenario:
   clock_mode: realtime
   rate_hz: 100.0
   setpoint: {times: [0.0], values: [10.0], interpolation: step}
-  controller: {mode: lqr, friction_compensation: false, torque_min: -10000.0, torque_max: 10000.0,
+  controller: {mode: lqr, torque_min: -10000.0, torque_max: 10000.0,
                setpoint_ramp: 1.0, saturation_tolerance: 1000.0}
   friction_compensator: {mode: observer}
   plant: {sigma_omega2: 0.05, sigma_t2: 50.0, noise_seed: 1}

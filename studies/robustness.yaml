@@ -10,6 +10,3 @@ study:
   compensator: [model, observer]
   friction_model_scale: [0.7, 1.3]
   noise: [true]
-  # lqr: the integrator (on Omega1_hat) takes the friction torque; adding T_lob_hat to the command
-  # narrowed its stick-free band from 2.0-15 to 2.5-15 rad/s (measured with this grid)
-  controller_params: {lqr: {friction_compensation: false}}

@@ -14,11 +14,10 @@ from drill_twin.core.params import ControllerParams, NoiseParams, SetpointParams
 from drill_twin.core.twin import TwinConfig, run_monolithic
 from drill_twin.core.wiring import TWIN
 from drill_twin.launcher import run_scenario
-from drill_twin.study.cells import cell_config
+from drill_twin.study.cells import FAIR, cell_config
 from drill_twin.study.spec import Cell, parse
 
-SPEC = parse({'study': {'name': 't', 'duration_s': 150.0,   # noise 0.05 rad/s, 50 N m, seed 1
-                        'controller_params': {'lqr': {'friction_compensation': False}}}})
+SPEC = parse({'study': {'name': 't', 'duration_s': 150.0}})   # noise 0.05 rad/s, 50 N m, seed 1
 
 
 def cell(controller='lqr', omega_ref=10.0, t_d_scale=1.0, compensator='observer', noise=True) -> TwinConfig:
@@ -131,15 +130,18 @@ def test_lqr_settles_the_bit_to_5_percent_of_10_rad_s_within_15_s():
     assert run.t[outside[-1]] < 15.0
 
 
-def test_a_study_cell_through_four_processes_equals_the_monolithic_cell(tmp_path, ros_domain):
-    """lqr on the observer, noise on, rock 30 % above nominal: the lockstep twin, bit for bit."""
+@pytest.mark.parametrize('controller, compensator, t_d, omega_ref', [
+    ('lqr', 'observer', 650.0, 5.0), ('z_torque', 'model', 350.0, 3.0), ('soft_torque', 'observer', 500.0, 8.0)])
+def test_study_cells_through_four_processes_equal_the_monolithic_cells(tmp_path, ros_domain, controller,
+                                                                       compensator, t_d, omega_ref):
+    """Map cells (noise on, the study's limits) through the lockstep twin: joint_states bit for bit."""
     path = tmp_path / 'cell.yaml'
     path.write_text(yaml.safe_dump({'scenario': {
         'name': 'cell', 'duration_s': 12.0, 'clock_mode': 'lockstep',
-        'setpoint': {'times': [0.0], 'values': [5.0]},
-        'controller': {'mode': 'lqr', 'friction_compensation': False, 'setpoint_ramp': 1.0, 'torque_min': -10000.0, 'torque_max': 10000.0,
-                       'saturation_tolerance': 1000.0}, 'friction_compensator': {'mode': 'observer', 't_d': 650.0},
-        'plant': {'t_d': 650.0, 'sigma_omega2': 0.05, 'sigma_t2': 50.0, 'noise_seed': 3}}}))
+        'setpoint': {'times': [0.0], 'values': [omega_ref]},
+        'controller': {'mode': controller, **FAIR},
+        'friction_compensator': {'mode': compensator, 't_d': t_d},
+        'plant': {'t_d': t_d, 'sigma_omega2': 0.05, 'sigma_t2': 50.0, 'noise_seed': 3}}}))
     scenario = load_scenario(path)
     records = resolve(None, scenario)
     mono = run_monolithic(twin_config(records))
@@ -149,7 +151,7 @@ def test_a_study_cell_through_four_processes_equals_the_monolithic_cell(tmp_path
     expected = np.column_stack([getattr(mono, c) for c in cols])
     np.testing.assert_array_equal(result.samples[:, 0], np.arange(1201))
     assert result.samples[:, 1:].tobytes() == np.ascontiguousarray(expected).tobytes()
-    assert np.abs(mono.t2_command).max() > 1000.0 and mono.omega1[-1] > 4.0   # the lqr drove this run
+    assert np.abs(mono.t2_command).max() > 1000.0 and mono.omega1[-1] > 0.5 * omega_ref   # the law drove it
 
 
 def test_lqr_on_the_observer_in_realtime_with_noise_recorded_and_analysed(tmp_path, ros_domain):

@@ -61,7 +61,7 @@ def test_run_metrics_window_and_steady_state_error():
 
 # --- against the setpoint, and "not settled"
 
-from drill_twin.analysis.metrics import last_outside, speed_metrics  # noqa: E402
+from drill_twin.analysis.metrics import last_outside, speed_metrics, step_start  # noqa: E402
 
 
 def test_settling_is_to_the_setpoint_not_to_the_signals_own_mean():
@@ -110,3 +110,16 @@ def test_step_metrics_from_the_setpoint_step_and_against_the_setpoint():
     assert t['rise_time_s'] == pytest.approx(tau * math.log(11.0 / 3.0), rel=1e-3)
     s = speed_metrics(T, slow, ref, (40.0, 60.0))
     assert math.isnan(s['rise_time_s']) and math.isnan(s['settling_time_5pct_s'])
+
+
+def test_a_ramped_setpoint_is_measured_from_the_start_of_its_ramp():
+    """Ramp 0 -> 10 rad/s over 1..11 s, the speed 0.5 s behind it and 0.2 rad/s over at the end: the step
+    starts at 1 s, the overshoot is 0.2 of the whole 10 rad/s step (not of the last ramp increment)."""
+    t = np.arange(0.0, 30.0, 0.01)
+    ref = np.clip(t - 1.0, 0.0, 10.0)
+    y = np.clip(t - 1.5, 0.0, 10.2)
+    assert step_start(t, ref) == pytest.approx(1.01)   # the first sample that left the old value
+    m = speed_metrics(t, y, ref, (20.0, 30.0))
+    assert m["step_time_s"] == pytest.approx(1.01)
+    assert m['overshoot'] == pytest.approx(0.02, abs=1e-9)
+    assert m['rise_time_s'] == pytest.approx(8.0, abs=0.02)

@@ -42,12 +42,18 @@ def amplitude(y: np.ndarray) -> float:
 
 
 def step_start(t: np.ndarray, reference: np.ndarray) -> float:
-    """The setpoint step: the first time after which the reference stays at its final value (t[0] when it
-    never changes, as in the paper's step at t = 0); nan when the reference is unknown."""
+    """The setpoint change: the first time after which the reference stays at its final value, or, when it
+    ramps there, the start of that ramp (t[0] when it never changes, as in the paper's step at t = 0); nan
+    when the reference is unknown."""
     if not len(reference) or not math.isfinite(reference[-1]):
         return math.nan
     off = np.nonzero(reference != reference[-1])[0]
-    return float(t[off[-1] + 1]) if off.size else float(t[0])
+    if not off.size:
+        return float(t[0])
+    i = off[-1] + 1
+    while i >= 2 and reference[i - 1] != reference[i - 2]:   # a ramp: back to where it left its old value
+        i -= 1
+    return float(t[i])
 
 
 def rise_time(t: np.ndarray, y: np.ndarray, target: float, t0: float | None = None) -> float:

@@ -48,14 +48,14 @@ def z_torque_law(omega_ref, omega2, torque_hat, torque_mean, impedance, speed_ga
 
 
 @kernel
-def lqr_law(integral, omega_ref, omega1_hat, string_torque_hat, omega2, t_lob_hat, c1, c2_ff, k,
-            k_twist, k_omega1, k_omega2, k_integral):
-    """Feedforward of the steady torque (C1 + C2) Omega_ref + T_lob_hat, minus K (x - x_ref) with
-    x = (twist, Omega1, Omega2, integral of Omega1 - Omega_ref) and the twist that holds T_lob_hat;
-    ``integral`` is that of Omega_ref - Omega1_hat (so it enters with + k_integral)."""
-    twist_error = (string_torque_hat - t_lob_hat - c1 * omega_ref) / k
+def lqr_law(integral, omega_ref, omega1_hat, string_torque_hat, omega2, t_lob_feedforward, t_lob_twist, c1, c2_ff,
+            k, k_twist, k_omega1, k_omega2, k_integral):
+    """Feedforward of the steady torque (C1 + C2) Omega_ref + ``t_lob_feedforward``, minus K (x - x_ref) with
+    x = (twist, Omega1, Omega2, integral of Omega1 - Omega_ref), the reference twist being the one that holds
+    ``t_lob_twist``; ``integral`` is that of Omega_ref - Omega1_hat (so it enters with + k_integral)."""
+    twist_error = (string_torque_hat - t_lob_twist - c1 * omega_ref) / k
     feedback = k_twist * twist_error + k_omega1 * (omega1_hat - omega_ref) + k_omega2 * (omega2 - omega_ref)
-    return (c1 + c2_ff) * omega_ref + t_lob_hat - feedback + k_integral * integral
+    return (c1 + c2_ff) * omega_ref + t_lob_feedforward - feedback + k_integral * integral
 
 
 @lru_cache(maxsize=256)

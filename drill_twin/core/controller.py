@@ -65,7 +65,7 @@ def integrate(integral, e, raw, shortfall, dt, torque_min, torque_max, tolerance
 #     Omega2_hat and T_string_hat of z_torque, T_string mean), u = see inputs,
 #     p = HEAD values (below), n, setpoint_times[n], setpoint_values[n]
 OVERRIDE = 10
-HEAD = 28
+HEAD = 31
 
 
 def pack(records: Records, dt: float) -> np.ndarray:
@@ -76,13 +76,13 @@ def pack(records: Records, dt: float) -> np.ndarray:
             -1.0 if c.error_sign == 'paper' else 1.0, float(c.friction_compensation),
             float(sp.setpoint_interpolation == 'linear'), 0.0, 0.0, c.setpoint_ramp, c.saturation_tolerance,
             c.soft_kp, c.soft_ki, c.z_impedance, c.z_speed_gain, c.z_bandwidth, c.z_mean_time_constant,
-            s.j2, s.c2, s.c1, s.k, *gains)
+            s.j2, s.c2, s.c1, s.k, *gains, c.lqr_friction_time_constant, float(c.lqr_twist_holds_friction), float(c.lqr_omega2_estimate))
     assert len(head) == HEAD
     return np.array(head + (float(len(sp.setpoint_times)),) + tuple(sp.setpoint_times) + tuple(sp.setpoint_values))
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
-    return np.zeros(10)
+    return np.zeros(11)
 
 
 def override_setpoint(p: np.ndarray, omega_ref: float) -> None:
@@ -109,7 +109,7 @@ def reference(t, x, p):
 @device_kernel
 def update(t, x, u, p):
     """One sample at t [s] (the time of the inputs); u = (Omega1, T_lob_hat, Omega1_hat, k phi_hat,
-    Omega2 measured, T2 measured)."""
+    Omega2 measured, T2 measured, twist rate estimate)."""
     ref = reference(t, x, p)
     mode = int(p[6])
     dt, t_min, t_max = p[0], p[4], p[5]
@@ -130,8 +130,10 @@ def update(t, x, u, p):
             raw = z_torque_law(ref, u[4], x[8], x[9], p[16], p[17], p[3], p[20])
         else:
             e = ref - u[2]
-            raw = lqr_law(x[0], ref, u[2], u[3], u[4], u[1] if p[8] != 0.0 else 0.0, p[22], p[3], p[23],
-                          p[24], p[25], p[26], p[27])
+            omega2 = u[2] + u[6] if p[HEAD - 1] != 0.0 else u[4]   # the observer's Omega2_hat, or the raw one
+            x[10] += (u[1] - x[10]) * min(1.0, dt / p[HEAD - 3])   # T_lob_hat, low-passed
+            raw = lqr_law(x[0], ref, u[2], u[3], omega2, x[10] if p[8] != 0.0 else 0.0,
+                          x[10] if p[HEAD - 2] != 0.0 else 0.0, p[22], p[3], p[23], p[24], p[25], p[26], p[27])
         command = min(t_max, max(t_min, raw))
         integral = integrate(x[0], e, raw, shortfall, dt, t_min, t_max, p[13])
     x[0] = integral
@@ -151,11 +153,12 @@ def output(x, p, y):
 CONTROLLER = Device(
     name='controller', description='speed controller (paper PI + compensation, or a surface-only law) -> torque command',
     records=(ControllerParams, SetpointParams, DrillstringParams),
-    inputs=('omega1', 't_lob_hat', 'omega1_hat', 'string_torque_hat', 'omega2_measured', 't2_measured'),
+    inputs=('omega1', 't_lob_hat', 'omega1_hat', 'string_torque_hat', 'omega2_measured', 't2_measured',
+            'twist_rate_hat'),
     outputs=(Signal('t2_command', 'N m', 'table torque T2 demanded', TORQUE_BOUND),
              Signal('omega_ref', 'rad/s', 'speed setpoint Omega_ref used (after the ramp)', SPEED_BOUND)),
     state=('integral', 't2_command', 'omega_ref', 'setpoint_target', 'command_1', 'command_2', 'command_3',
-           'omega2_hat', 'string_torque_top', 'string_torque_mean'),
+           'omega2_hat', 'string_torque_top', 'string_torque_mean', 't_lob_hat_slow'),
     pack=pack, initial=initial, update=update, output=output,
     commands=(Command('speed_setpoint', SetpointParams, 'setpoint_values', override_setpoint,
                       'Omega_ref [rad/s]; overrides the profile from then on'),))

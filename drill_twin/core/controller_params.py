@@ -60,6 +60,14 @@ class ControllerParams:
                                 min=0.0)
     lqr_q_integral: float = param(1.0, '1/rad^2', 'lqr: weight on the integral of the bit speed error',
                                   'chosen (studies)', min=0.0)
+    lqr_friction_time_constant: float = param(5.0, 's', 'lqr: time constant of the low-pass on T_lob_hat before it '
+                                              'enters the command and the reference twist', 'chosen (studies)',
+                                              min=0.0, min_exclusive=True, runtime=True)
+    lqr_twist_holds_friction: bool = param(True, '-', 'lqr: the reference twist is the one that holds T_lob_hat '
+                                           '(else the integrator must build it)', 'chosen (studies)', runtime=True)
+    lqr_omega2_estimate: bool = param(True, '-', "lqr: feed back the observer's Omega2_hat (Omega1_hat + twist rate) "
+                                      'instead of the raw measured Omega2 (less noise into T2)', 'chosen (studies)',
+                                      runtime=True)
     lqr_torque_scale: float = param(1000.0, 'N m', 'lqr: torque that costs as much as a unit state error',
                                     'chosen (studies)', min=0.0, min_exclusive=True)
 
