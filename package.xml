@@ -22,6 +22,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
   <!-- studies: pyarrow, dask and distributed come from requirements.txt (pip) -->
   <!-- mcap (the MCAP reader/writer) has no rosdep key that we know of: pip install mcap==1.6.0 (README) -->
 

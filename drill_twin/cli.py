@@ -64,9 +64,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument('--out', default='results/compare')
     c.add_argument('--window')
     c.set_defaults(func=cmd_compare)
-    e = sub.add_parser('export', help='write the signals of a run as CSV')
-    e.add_argument('bag')
-    e.add_argument('--out', help='CSV file (default: results/<bag name>.csv)')
+    e = sub.add_parser('export', help='write every signal of a run as CSV or Parquet (units in the column names)',
+                       description='Every recorded signal on the joint_states time base. Example: drill-twin export '
+                                   'bags/paper_pi_compensation --format parquet. In Python: drill_twin.load(bag) '
+                                   'gives the same columns as a pandas DataFrame.')
+    e.add_argument('bag', help='bag directory or .mcap file')
+    e.add_argument('--out', help='output file (default: results/<bag name>.csv or .parquet)')
+    e.add_argument('--format', choices=('csv', 'parquet'), help='default: from --out, else csv')
     e.set_defaults(func=cmd_export)
     rp = sub.add_parser('repair', help='rebuild a bag whose recorder was killed (metadata.yaml and the MCAP summary)')
     rp.add_argument('bag')

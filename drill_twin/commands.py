@@ -115,10 +115,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from .analysis.analyze import export_csv
+    from .data import export
     bag = Path(args.bag)
-    out = Path(args.out) if args.out else Path('results') / f'{bag.stem if bag.is_file() else bag.name}.csv'
-    print(f'wrote {export_csv(bag, out)}')
+    fmt = args.format or ('parquet' if args.out and args.out.endswith('.parquet') else 'csv')
+    out = Path(args.out) if args.out else Path('results') / f'{bag.stem if bag.is_file() else bag.name}.{fmt}'
+    print(f'wrote {export(bag, out, fmt)}')
     return 0
 
 

@@ -92,3 +92,26 @@ def test_export_writes_every_recorded_signal_with_units(tmp_path):
     assert data.shape == (N, len(header))
     assert data[1, header.index('omega_ref_rad_s')] == 10.0 and data[0, header.index('omega_ref_rad_s')] == 0.0
     assert data[-1, header.index('omega1_rad_s')] == pytest.approx(10.0 * (1 - math.exp(-60.0 / TAU)))
+
+
+def test_export_to_parquet_and_load_as_a_dataframe_give_the_csv_columns(tmp_path):
+    """The same columns three ways: CSV (read by numpy), Parquet (read by pyarrow), drill_twin.load (pandas)."""
+    import numpy as np
+    import pyarrow.parquet as pq
+    import drill_twin
+    bag = step_bag(tmp_path / 'step')
+    for fmt in ('csv', 'parquet'):
+        r = subprocess.run([str(BIN / 'drill-twin'), 'export', str(bag), '--format', fmt,
+                            '--out', str(tmp_path / f'step.{fmt}')], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    header = (tmp_path / 'step.csv').read_text().splitlines()[0].split(',')
+    csv_data = np.loadtxt(tmp_path / 'step.csv', delimiter=',', skiprows=1)
+    table = pq.read_table(tmp_path / 'step.parquet')
+    assert table.column_names == header
+    df = drill_twin.load(bag)
+    assert list(df.columns) == header and len(df) == N
+    for i, name in enumerate(header):
+        assert np.array_equal(table.column(name).to_numpy(), csv_data[:, i]), name
+        assert np.array_equal(df[name].to_numpy(), csv_data[:, i]), name
+    arrays = drill_twin.load(bag, arrays=True)
+    assert list(arrays) == header and isinstance(arrays['omega1_rad_s'], np.ndarray)

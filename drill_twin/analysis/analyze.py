@@ -8,7 +8,6 @@ from typing import Sequence
 
 import numpy as np
 
-from ..core.wiring import TWIN
 from ..core.config import ConfigError
 from .fmt import num, pct, span
 from .metrics import run_metrics
@@ -123,33 +122,3 @@ def compare_table(names: Sequence[str], ms: Sequence[dict]) -> str:
                      f"{num(b['final_mean'])} | {num(b['min'])} | {num(b['max'])} | {settle[0]} | {settle[1]} | "
                      f"{num(m['table_torque']['peak_abs_Nm'])} | {num(m['twist']['amplitude_rad'])} |")
     return '\n'.join(lines)
-
-
-def column_name(signal: str, unit: str) -> str:
-    """A CSV column with its unit: omega1_rad_s, t2_command_Nm, current_A."""
-    return f"{signal}_{unit.replace('/', '_').replace(' ', '')}"
-
-
-def export_csv(bag: Path, out: Path) -> Path:
-    """Every recorded signal as CSV, one row per joint_states sample (columns from the wiring, units in
-    their names; a signal whose topic was not recorded is left out, a missing sample is empty)."""
-    rec = read_recording(bag)
-    js = rec.joint_states
-    names, cols = ['t_s'], [js.t]
-    for series in rec.series.values():
-        for signal, values in series.columns.items():
-            names.append(column_name(signal, TWIN.unit(signal)))
-            cols.append(_on(js.t, series.t, values))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(out, np.column_stack(cols), delimiter=',', header=','.join(names), comments='', fmt='%.17g')
-    return out
-
-
-def _on(t: np.ndarray, t_series: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """``values`` (sampled at ``t_series``) at the times ``t``: NaN where it has no sample."""
-    out = np.full(len(t), np.nan)
-    index = np.searchsorted(t_series, t)
-    ok = index < len(t_series)
-    ok[ok] = np.abs(t_series[index[ok]] - t[ok]) < 1e-9
-    out[ok] = values[index[ok]]
-    return out
