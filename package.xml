@@ -23,8 +23,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-pandas</exec_depend>
-  <!-- studies: pyarrow, dask and distributed come from requirements.txt (pip) -->
-  <!-- mcap (the MCAP reader/writer) has no rosdep key that we know of: pip install mcap==1.6.0 (README) -->
+  <!-- mcap, pyarrow, dask and distributed have no rosdep key verified here: requirements-ros.txt (pip) installs them -->
 
   <test_depend>python3-pytest</test_depend>
 
