@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from drill_twin.core.config import load_scenario, resolve, twin_config
-from drill_twin.core.params import ControllerParams, NoiseParams, SetpointParams, TimingParams
+from drill_twin.core.params import NoiseParams
 from drill_twin.core.twin import TwinConfig, run_monolithic
 from drill_twin.core.wiring import TWIN
 from drill_twin.launcher import run_scenario

@@ -78,7 +78,7 @@ def section(out_dir: Path, progress: bool = False) -> list[str]:
               f"- Best surface-only controller: **{best_key[0]}** on the observer, free at {_band(band)} rad/s for every "
               f"rock against the paper's PI + model compensation at {_band(free_band(paper))} rad/s "
               f"(the paper's PI reads the true Ω1).",
-              f"- Issue 7's goal (free at every Ω_ref from 0.5 to 15 rad/s): "
+              "- Issue 7's goal (free at every Ω_ref from 0.5 to 15 rad/s): "
               + ('**met**.' if not missed else f"**not met** at {_band(missed)} rad/s, where the worst severity is "
                  f"{num(max(r['severity'] for r in best if r['omega_ref_rad_s'] in missed))} and the lowest Ω1 "
                  f"{num(min(r['min_omega1_late_rad_s'] for r in best if r['omega_ref_rad_s'] in missed), 'rad/s')}."),
