@@ -47,7 +47,7 @@
     alpha2: 2.2
     alpha3: 35.0
     # the surface observer's Kalman tuning and its drillstring model (= Table 1)
-    observer_t_lob_rate: 100.0        # [N m/s^0.5] random walk of T_lob
+    observer_t_lob_rate: 30.0         # [N m/s^0.5] random walk of T_lob
     observer_sigma_omega2: 0.05       # [rad/s]
     observer_sigma_t2: 50.0           # [N m]
     j1: 374.0

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from drill_twin.core.config import load_scenario, resolve, twin_config
-from drill_twin.core.params import NoiseParams
+from drill_twin.core.params import ControllerParams, NoiseParams
 from drill_twin.core.twin import TwinConfig, run_monolithic
 from drill_twin.core.wiring import TWIN
 from drill_twin.launcher import run_scenario
@@ -42,16 +42,17 @@ def test_noise_is_white_gaussian_with_the_set_deviations_and_repeatable_from_its
 
 
 @pytest.mark.parametrize('controller', ['pi', 'lqr'])
-def test_observer_tracks_the_bit_from_the_surface_with_noise_and_an_unknown_rock(controller):
-    """Rock 30 % above nominal, noise on: after 10 s Omega1_hat within 5 % RMS of Omega_ref, T_lob_hat
-    within 10 % RMS of T_lob."""
-    run = run_monolithic(cell(controller, 10.0, 1.3))
+@pytest.mark.parametrize('t_d_scale', [0.7, 1.3])
+def test_observer_tracks_the_bit_from_the_surface_with_noise_and_an_unknown_rock(controller, t_d_scale):
+    """Rock 30 % below or above nominal, noise on: after 10 s Omega1_hat within 5 % RMS of Omega_ref,
+    T_lob_hat within 10 % RMS of T_lob."""
+    run = run_monolithic(cell(controller, 10.0, t_d_scale))
     after = run.t >= 10.0
     w_rms = np.sqrt(np.mean((run.omega1_hat - run.omega1)[after] ** 2))
     t_rms = np.sqrt(np.mean((run.t_lob_hat - run.t_lob)[after] ** 2))
     assert w_rms < 0.05 * 10.0
     assert t_rms < 0.10 * np.mean(run.t_lob[after])
-    assert np.mean(run.t_lob[after]) == pytest.approx(1.3 * 500.0, rel=0.01)   # the rock is the unknown one
+    assert np.mean(run.t_lob[after]) == pytest.approx(t_d_scale * 500.0, rel=0.01)   # the rock is the unknown one
 
 
 def _step(states, ps, t):
@@ -71,20 +72,49 @@ def _step(states, ps, t):
 
 
 # states that are not dynamics: the bit angle (an integrator nobody reads), the integrator's step size,
-# the noise generator, the setpoint target and the command history's oldest entry
+# the noise generator and the setpoint target
 CONSTANT = {'plant': ('phi1', 'h', 'noise_state'), 'controller': ('setpoint_target',)}
 
 
-def loop_eigenvalues(cfg: TwinConfig, settle_s: float = 120.0) -> np.ndarray:
-    """Eigenvalues of the whole discrete loop linearised (central differences) at the state reached."""
+def _equilibrium(cfg: TwinConfig, settle_s: float):
+    """(packed parameters, states, dynamic-state index) at the loop's equilibrium: the run's states averaged over
+    its last 10 s (a limit cycle's centre, or the rest point it converged to), refined by Newton's method on
+    F(X) = X (the whole Jacobi step, through the devices' own kernels)."""
+    from scipy.optimize import fsolve
     records = cfg.device_records()
     dt = cfg.timing.dt
     ps = {n: d.pack(records[n], dt) for n, d in TWIN.devices.items()}
     states = {n: d.initial(records[n], dt) for n, d in TWIN.devices.items()}
+    index = [(n, i) for n, d in TWIN.devices.items() for i, s in enumerate(d.state) if s not in CONSTANT.get(n, ())]
+    history = []
     for k in range(int(settle_s / dt)):
         states = _step(states, ps, k * dt)
-    index = [(n, i) for n, d in TWIN.devices.items() for i, s in enumerate(d.state) if s not in CONSTANT.get(n, ())]
+        if k * dt >= settle_s - 10.0:
+            history.append([states[n][i] for n, i in index])
     t = settle_s
+
+    def with_values(values):
+        out = {m: x.copy() for m, x in states.items()}
+        for (n, i), v in zip(index, values):
+            out[n][i] = v
+        return out
+
+    def residual(values):
+        new = _step(with_values(values), ps, t)
+        return np.array([new[n][i] for n, i in index]) - values
+
+    guess = np.mean(history, axis=0)
+    solution, info, ok, message = fsolve(residual, guess, full_output=True, xtol=1e-12)
+    assert ok == 1 and np.max(np.abs(residual(solution))) < 1e-7, message
+    return ps, with_values(solution), index, t
+
+
+def loop_eigenvalues(cfg: TwinConfig, settle_s: float = 120.0) -> np.ndarray:
+    """Eigenvalues of the whole discrete loop linearised (central differences) at its equilibrium; asserts
+    that the torque command there is inside its limits (a clamped command would hide the controller)."""
+    ps, states, index, t = _equilibrium(cfg, settle_s)
+    command = states['controller'][TWIN.devices['controller'].state.index('t2_command')]
+    assert cfg.controller.torque_min < command < cfg.controller.torque_max, command
     jac = np.zeros((len(index), len(index)))
     for j, (n, i) in enumerate(index):
         h = 1e-6 * max(1.0, abs(states[n][i]))
@@ -109,9 +139,13 @@ def test_each_controller_is_stable_on_the_linearised_loop(controller, omega_ref,
     assert np.max(np.abs(eig)) < 1.0 - 1e-5, sorted(np.abs(eig))[-3:]
 
 
-def test_the_paper_pi_is_unstable_on_the_linearised_loop_where_it_stick_slips():
-    """The same linearisation finds the negative friction slope: the paper's PI at 2 rad/s."""
-    eig = loop_eigenvalues(cell('pi', 2.0, 1.0, noise=False), settle_s=20.0)
+@pytest.mark.parametrize('controller, compensator, omega_ref', [
+    ('pi', 'model', 2.0), ('soft_torque', 'observer', 2.0), ('lqr', 'observer', 1.0)])
+def test_the_loop_is_unstable_at_its_equilibrium_where_the_maps_show_stick_slip(controller, compensator, omega_ref):
+    """The same linearisation, at the equilibrium the run circles around (found by Newton's method), finds the
+    negative friction slope: the paper's PI (model compensation) and soft_torque at 2 rad/s, lqr on the observer
+    at 1 rad/s (rock x1.3)."""
+    eig = loop_eigenvalues(cell(controller, omega_ref, 1.3, compensator=compensator, noise=False))
     assert np.max(np.abs(eig)) > 1.0
 
 
@@ -130,27 +164,31 @@ def test_lqr_settles_the_bit_to_5_percent_of_10_rad_s_within_15_s():
     assert run.t[outside[-1]] < 15.0
 
 
-@pytest.mark.parametrize('controller, compensator, t_d, omega_ref', [
-    ('lqr', 'observer', 650.0, 5.0), ('z_torque', 'model', 350.0, 3.0), ('soft_torque', 'observer', 500.0, 8.0)])
+@pytest.mark.parametrize('controller, compensator, t_d_scale, omega_ref', [
+    ('lqr', 'observer', 1.3, 5.0), ('z_torque', 'model', 0.7, 3.0), ('soft_torque', 'observer', 1.0, 8.0)])
 def test_study_cells_through_four_processes_equal_the_monolithic_cells(tmp_path, ros_domain, controller,
-                                                                       compensator, t_d, omega_ref):
-    """Map cells (noise on, the study's limits) through the lockstep twin: joint_states bit for bit."""
-    path = tmp_path / 'cell.yaml'
-    path.write_text(yaml.safe_dump({'scenario': {
-        'name': 'cell', 'duration_s': 12.0, 'clock_mode': 'lockstep',
-        'setpoint': {'times': [0.0], 'values': [omega_ref]},
-        'controller': {'mode': controller, **FAIR},
-        'friction_compensator': {'mode': compensator, 't_d': t_d},
-        'plant': {'t_d': t_d, 'sigma_omega2': 0.05, 'sigma_t2': 50.0, 'noise_seed': 3}}}))
-    scenario = load_scenario(path)
-    records = resolve(None, scenario)
-    mono = run_monolithic(twin_config(records))
-    result = run_scenario(scenario, records, tmp_path / 'run')
+                                                                       compensator, t_d_scale, omega_ref):
+    """Map cells exactly as the study runs them (150 s, noise on, its seed and limits) through the lockstep
+    twin, recorded: every sample of the plant's topics and of the observer's estimates equals the monolithic
+    cell bit for bit (read back from the bag with rosbags)."""
+    from rosbags.highlevel import AnyReader
+    from drill_twin.core.config import Scenario
+    cfg = cell_config(SPEC, Cell(0, omega_ref, t_d_scale, controller, compensator, 1.0, True))
+    mono = run_monolithic(cfg)
+    bag = tmp_path / 'cell'
+    scenario = Scenario(name='cell', description='a study cell', duration_s=SPEC.duration_s)
+    result = run_scenario(scenario, cfg.device_records(), tmp_path / 'run', bag_dir=bag)
     assert result.exit_code == 0, result.messages
-    cols = ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')
-    expected = np.column_stack([getattr(mono, c) for c in cols])
-    np.testing.assert_array_equal(result.samples[:, 0], np.arange(1201))
-    assert result.samples[:, 1:].tobytes() == np.ascontiguousarray(expected).tobytes()
+    with AnyReader([bag]) as reader:
+        topics = {c.topic: c for c in reader.connections}
+        for topic in ('joint_states', 'measurements', 'friction_estimate'):
+            layout = next(t for t in TWIN.topics if t.name == topic)
+            msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages([topics[f'/drill/{topic}']])]
+            assert len(msgs) == len(mono.t) == 15001, topic
+            for field in ('position', 'velocity', 'effort'):
+                for j, signal in enumerate(getattr(layout, field)):
+                    got = np.array([getattr(m, field)[j] for m in msgs])
+                    assert got.tobytes() == getattr(mono, signal).tobytes(), (topic, signal)
     assert np.abs(mono.t2_command).max() > 1000.0 and mono.omega1[-1] > 0.5 * omega_ref   # the law drove it
 
 
@@ -178,3 +216,12 @@ def test_lqr_on_the_observer_in_realtime_with_noise_recorded_and_analysed(tmp_pa
     assert metrics['window_s'] == [15.0, 20.0]
     assert metrics['stick_slip_severity'] < 0.1 and metrics['stuck_fraction'] == 0.0
     assert abs(metrics['bit_speed']['final_mean'] - 10.0) < 0.5
+
+
+def test_the_lqr_design_slope_is_the_steepest_stribeck_slope_of_the_rocks_studied():
+    """lqr_design_slope's default (-520 N m s/rad) against Eq. (4): its most negative slope for T_d up to 1.3 x
+    nominal, over the speeds studied."""
+    from drill_twin.core.friction import FrictionParams, t_lob_slope
+    f = FrictionParams()
+    steepest = min(t_lob_slope(w, 1.3 * f.t_d, f.alpha1, f.alpha2, f.alpha3) for w in np.arange(0.0, 15.0, 0.001))
+    assert ControllerParams().lqr_design_slope == pytest.approx(steepest, rel=0.01)

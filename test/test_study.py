@@ -14,7 +14,7 @@ from drill_twin.study.command import run_study
 from drill_twin.study.output import read_parquet, write_csv, write_parquet
 from drill_twin.study.spec import SpecError, load, parse
 
-SMALL = {'study': {'name': 'small', 'duration_s': 20.0, 'omega_ref': [2.0, 10.0], 't_d_scale': [0.7, 1.3],
+SMALL = {'study': {'name': 'small', 'duration_s': 60.0, 'omega_ref': [2.0, 10.0], 't_d_scale': [0.7, 1.3],
                    'controller': ['pi', 'lqr'], 'compensator': ['observer'], 'noise': [True, False]}}
 
 
@@ -35,6 +35,15 @@ def _spec(**changes):
     ({'noise': ['yes']}, "noise: unknown 'yes'"),
     ({'controller_params': {'lqr': {'kp': -1.0}}}, 'controller_params.lqr: kp=-1.0'),
     ({'controller_params': {'lqr': {'gain': 1.0}}}, "unknown parameter 'gain'"),
+    ({'controller_params': {'lqr': {'torque_min': 20000.0}}}, 'torque_min=20000.0 must be below torque_max=10000.0'),
+    ({'controller_params': {'z_torque': {'z_speed_gain': 3.0}}}, 'z_torque is not in the grid'),
+    ({'compensator': [False]}, "write 'off'"),
+    ({'omega_ref': [-2.0, 2.0]}, 'omega_ref: -2.0 outside (0.0, 100.0]'),
+    ({'omega_ref': [2.0, 2.0]}, 'given more than once'),
+    ({'controller': ['lqr', 'lqr']}, 'more than once'),
+    ({'duration_s': 30.0}, 'duration_s: 30.0 outside [60.0'),
+    ({'duration_s': 1e6, 'rate_hz': 1000.0}, 'steps a cell, more than'),
+    ({'omega_ref': {'start': 0.5, 'stop': 100.0, 'step': 1e-8}}, 'more than 10000000 cells'),
 ])
 def test_bad_specs_are_refused_with_the_key_and_what_was_expected(changes, words):
     with pytest.raises(SpecError) as exc:
@@ -111,3 +120,25 @@ def test_study_command_writes_table_and_maps(tmp_path):
     names = sorted(p.name for p in (tmp_path / 'out').iterdir())
     assert names == ['cells.csv', 'cells.parquet', 'heatmap_severity_observer_model1_noiseoff.png',
                      'heatmap_severity_observer_model1_noiseon.png']
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--scheduler', 'notanaddress'], '--scheduler notanaddress: ValueError'),
+    (['--workers', '0'], '0 is not a positive number of processes'),
+])
+def test_the_cli_refuses_bad_options_in_one_line(tmp_path, args, words):
+    spec = tmp_path / 'small.yaml'
+    spec.write_text(yaml.safe_dump(SMALL))
+    r = subprocess.run([str(BIN / 'drill-twin'), 'study', str(spec), '--out', str(tmp_path / 'out'), *args],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
+    assert words in r.stderr
+
+
+def test_the_cli_refuses_an_out_that_is_a_file(tmp_path):
+    spec = tmp_path / 'small.yaml'
+    spec.write_text(yaml.safe_dump(SMALL))
+    (tmp_path / 'out').write_text('')
+    r = subprocess.run([str(BIN / 'drill-twin'), 'study', str(spec), '--out', str(tmp_path / 'out')],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.strip().endswith('exists and is not a directory'), r.stderr

@@ -7,28 +7,30 @@ import math
 from pathlib import Path
 from typing import Any
 
+from ..core.summary import STUCK_SPEED
 from ..paths import share_dir
-from ..study.cells import FAIR
+from ..study.cells import LATE_S, SEVERITY_MAX
+from ..study.spec import FAIR
 from ..study.command import run_study
 from ..study.output import heat_maps, write_csv
 from ..study.spec import load
 from .fmt import num
 
 SURFACE_ONLY = ('soft_torque', 'z_torque', 'lqr')
+GOAL_RAD_S = (0.5, 15.0)   # issue 7: stick-slip free at every Omega_ref in this range
 
 
-def _band(values: list[float]) -> str:
-    """'2.0-15' style ranges of consecutive setpoints (0.5 steps), or 'none'."""
+def _band(values: list[float], grid: list[float]) -> str:
+    """Runs of ``values`` that are neighbours in ``grid`` (the study's setpoints), as '2-15' ranges, or 'none'."""
     if not values:
         return 'none'
-    out, start, prev = [], values[0], values[0]
-    for v in values[1:]:
-        if v - prev > 0.5 + 1e-9:
-            out.append((start, prev))
-            start = v
-        prev = v
-    out.append((start, prev))
-    return ', '.join(f'{a:g}' if a == b else f'{a:g}–{b:g}' for a, b in out)
+    at = [grid.index(v) for v in values]
+    runs, start = [], 0
+    for k in range(1, len(at) + 1):
+        if k == len(at) or at[k] != at[k - 1] + 1:
+            runs.append((values[start], values[k - 1]))
+            start = k
+    return ', '.join(f'{a:g}' if a == b else f'{a:g}–{b:g}' for a, b in runs)
 
 
 def free_band(rows: list[dict[str, Any]]) -> list[float]:
@@ -49,6 +51,7 @@ def _settling(rows: list[dict[str, Any]], omega_ref: float) -> str:
 def section(out_dir: Path, progress: bool = False) -> list[str]:
     spec = load(share_dir() / 'studies' / 'surface_control.yaml')
     rows = run_study(spec, progress=progress)
+    grid = sorted(spec.omega_ref)
     write_csv(rows, out_dir / 'surface_control_cells.csv')
     maps = heat_maps(rows, out_dir)
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
@@ -56,30 +59,30 @@ def section(out_dir: Path, progress: bool = False) -> list[str]:
         groups.setdefault((r['controller'], r['compensator']), []).append(r)
     lines = ['## Beyond the paper: from the surface only', '',
              f"A study of {spec.size} monolithic cells (`studies/surface_control.yaml`, {num(spec.duration_s, 's')} "
-             f"each): Ω_ref {_band(list(spec.omega_ref))} rad/s × T_d {', '.join(f'{s:g}' for s in spec.t_d_scale)} × "
+             f"each): Ω_ref {_band(grid, grid)} rad/s × T_d {', '.join(f'{s:g}' for s in spec.t_d_scale)} × "
              f"nominal, measurement noise {num(spec.sigma_omega2, 'rad/s')} on Ω2 and {num(spec.sigma_t2, 'N m')} on T2. "
              f"Every controller, the paper's PI included, gets |T2| ≤ {num(FAIR['torque_max'], 'N m')} and a setpoint "
-             f"ramp of {num(FAIR['setpoint_ramp'], 'rad/s²')}. Stick-slip free = Ω1 never below 0.1 rad/s and severity "
-             '< 0.1 over the last 50 s.', '',
+             f"ramp of {num(FAIR['setpoint_ramp'], 'rad/s²')}. Stick-slip free = Ω1 never below {num(STUCK_SPEED, 'rad/s')} "
+             f"and severity < {num(SEVERITY_MAX)} over the last {num(LATE_S, 's')}.", '',
              *(f'![{p.stem}]({p.name})' for p in maps), '',
              '| controller | T̂_lob from | cells free | free at every T_d for Ω_ref [rad/s] | Ω1 settling at 10 rad/s |',
              '|---|---|---|---|---|']
     for (ctrl, comp), rs in groups.items():
         lines.append(f"| {ctrl} | {comp} | {sum(r['stick_slip_free'] for r in rs)} of {len(rs)} | "
-                     f"{_band(free_band(rs))} | {_settling(rs, 10.0)} |")
+                     f"{_band(free_band(rs), grid)} | {_settling(rs, 10.0)} |")
     best_key = max((k for k in groups if k[0] in SURFACE_ONLY and k[1] == 'observer'),
                    key=lambda k: sum(r['stick_slip_free'] for r in groups[k]))
     best, paper = groups[best_key], groups.get(('pi', 'model'), [])
     band = free_band(best)
-    goal = [w for w in spec.omega_ref if 0.5 <= w <= 15.0]
+    goal = [w for w in spec.omega_ref if GOAL_RAD_S[0] <= w <= GOAL_RAD_S[1]]
     missed = [w for w in goal if w not in band]
     ob = [r for r in best if r['omega_ref_rad_s'] >= (band[0] if band else 0.0)]
     lines += ['',
-              f"- Best surface-only controller: **{best_key[0]}** on the observer, free at {_band(band)} rad/s for every "
-              f"rock against the paper's PI + model compensation at {_band(free_band(paper))} rad/s "
+              f"- Best surface-only controller: **{best_key[0]}** on the observer, free at {_band(band, grid)} rad/s for every "
+              f"rock against the paper's PI + model compensation at {_band(free_band(paper), grid)} rad/s "
               f"(the paper's PI reads the true Ω1).",
-              "- Issue 7's goal (free at every Ω_ref from 0.5 to 15 rad/s): "
-              + ('**met**.' if not missed else f"**not met** at {_band(missed)} rad/s, where the worst severity is "
+              f"- Issue 7's goal (free at every Ω_ref from {num(GOAL_RAD_S[0])} to {num(GOAL_RAD_S[1], 'rad/s')}): "
+              + ('**met**.' if not missed else f"**not met** at {_band(missed, grid)} rad/s, where the worst severity is "
                  f"{num(max(r['severity'] for r in best if r['omega_ref_rad_s'] in missed))} and the lowest Ω1 "
                  f"{num(min(r['min_omega1_late_rad_s'] for r in best if r['omega_ref_rad_s'] in missed), 'rad/s')}."),
               f"- Observer ({best_key[0]} cells from {num(band[0] if band else 0.0, 'rad/s')} up, noise on, after 10 s): "

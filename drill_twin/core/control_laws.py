@@ -42,9 +42,11 @@ def top_torque_estimate(omega2_hat, torque_hat, omega2, t2, dt, j2, c2, bandwidt
 
 @kernel
 def z_torque_law(omega_ref, omega2, torque_hat, torque_mean, impedance, speed_gain, c2_ff, j2):
-    """Table speed target Omega_ref - (T_string - mean)/Z, followed by a stiff speed loop."""
+    """Table speed target Omega_ref - (T_string - mean)/Z, followed by a stiff speed loop with the mean string
+    torque as feedforward (the instantaneous estimate fed forward closes a loop through the measured T2 that
+    the torque estimator itself reads: it was seen to chatter between the torque limits)."""
     target = omega_ref - (torque_hat - torque_mean) / impedance
-    return torque_hat + c2_ff * target + j2 * speed_gain * (target - omega2)
+    return torque_mean + c2_ff * target + j2 * speed_gain * (target - omega2)
 
 
 @kernel

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .control_laws import lqr_gains, lqr_law, soft_torque_law, top_torque_estimate, z_torque_law
+from .control_laws import (lqr_gains, lqr_law, soft_torque_law, string_impedance, top_torque_estimate,
+                           z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
 from .device import Command, Device, Records, Signal
 from .jit import device_kernel, kernel
@@ -62,7 +63,7 @@ def integrate(integral, e, raw, shortfall, dt, torque_min, torque_max, tolerance
 
 
 # --- the device: x = (integral, T2 command, Omega_ref used, profile value, command k-1, k-2, k-3,
-#     Omega2_hat and T_string_hat of z_torque, T_string mean), u = see inputs,
+#     Omega2_hat and T_string_hat of z_torque, T_string mean, T_lob_hat low-passed for lqr), u = see inputs,
 #     p = HEAD values (below), n, setpoint_times[n], setpoint_values[n]
 OVERRIDE = 10
 HEAD = 31
@@ -75,7 +76,8 @@ def pack(records: Records, dt: float) -> np.ndarray:
     head = (dt, c.kp, c.ki, c.c2_feedforward, c.torque_min, c.torque_max, float(CONTROLLER_MODES.index(c.mode)),
             -1.0 if c.error_sign == 'paper' else 1.0, float(c.friction_compensation),
             float(sp.setpoint_interpolation == 'linear'), 0.0, 0.0, c.setpoint_ramp, c.saturation_tolerance,
-            c.soft_kp, c.soft_ki, c.z_impedance, c.z_speed_gain, c.z_bandwidth, c.z_mean_time_constant,
+            c.soft_damping_scale * string_impedance(s.j1, s.k) - s.c2, c.soft_ki_scale * s.j2 * s.k / s.j1,
+            c.z_impedance_scale * string_impedance(s.j1, s.k), c.z_speed_gain, c.z_bandwidth, c.z_mean_time_constant,
             s.j2, s.c2, s.c1, s.k, *gains, c.lqr_friction_time_constant, float(c.lqr_twist_holds_friction), float(c.lqr_omega2_estimate))
     assert len(head) == HEAD
     return np.array(head + (float(len(sp.setpoint_times)),) + tuple(sp.setpoint_times) + tuple(sp.setpoint_values))
@@ -133,7 +135,8 @@ def update(t, x, u, p):
             omega2 = u[2] + u[6] if p[HEAD - 1] != 0.0 else u[4]   # the observer's Omega2_hat, or the raw one
             x[10] += (u[1] - x[10]) * min(1.0, dt / p[HEAD - 3])   # T_lob_hat, low-passed
             raw = lqr_law(x[0], ref, u[2], u[3], omega2, x[10] if p[8] != 0.0 else 0.0,
-                          x[10] if p[HEAD - 2] != 0.0 else 0.0, p[22], p[3], p[23], p[24], p[25], p[26], p[27])
+                          x[10] if p[8] != 0.0 and p[HEAD - 2] != 0.0 else 0.0, p[22], p[3], p[23], p[24], p[25],
+                          p[26], p[27])
         command = min(t_max, max(t_min, raw))
         integral = integrate(x[0], e, raw, shortfall, dt, t_min, t_max, p[13])
     x[0] = integral

@@ -37,22 +37,25 @@ class ControllerParams:
     saturation_tolerance: float = param(0.0, 'N m', 'anti-windup: the integrator holds while the measured '
                                         'T2 falls short of the command by more than this (0: off, as the paper)',
                                         FAIR, min=0.0, max=1e6, runtime=True)
-    soft_kp: float = param(0.0, 'N m s/rad', 'soft_torque: proportional gain on Omega_ref - Omega2 (with C2 '
-                           'the top acts as a damper of about sqrt(k J1) = 421 N m s/rad)',
-                           'derived: sqrt(k J1) - C2 ~ 0', min=0.0, runtime=True)
-    soft_ki: float = param(2700.0, 'N m/rad', 'soft_torque: integral gain (about J2 w^2 at the string mode '
-                           'w = sqrt(k/J1): cancels the table inertia there)', 'derived: 2122 * 473/374',
-                           min=0.0, runtime=True)
-    z_impedance: float = param(421.0, 'N m s/rad', "z_torque: string impedance Z = sqrt(k J1)",
-                               'derived: sqrt(473 * 374)', min=0.0, min_exclusive=True, runtime=True)
-    z_speed_gain: float = param(10.0, '1/s', 'z_torque: bandwidth of its table speed loop', 'chosen',
+    soft_damping_scale: float = param(1.0, '-', 'soft_torque: damping the top presents to the string, C2 + k_p, as '
+                                      'a multiple of sqrt(k J1) (the string impedance that best damps its mode)',
+                                      'derived from the model (Kyllingstad & Nessjoen: impedance matching)',
+                                      min=0.0, max=100.0, runtime=True)
+    soft_ki_scale: float = param(1.0, '-', 'soft_torque: integral gain as a multiple of J2 k / J1 (cancels the table '
+                                 "inertia at the string's mode sqrt(k/J1))", 'derived from the model', min=0.0,
+                                 max=100.0, runtime=True)
+    z_impedance_scale: float = param(1.0, '-', 'z_torque: impedance Z as a multiple of sqrt(k J1)',
+                                     'derived from the model', min=0.0, min_exclusive=True, max=100.0, runtime=True)
+    z_speed_gain: float = param(2.0, '1/s', 'z_torque: bandwidth of its table speed loop (below the torque '
+                                'estimate\'s: 10 with 20 rad/s there chattered between the limits)', 'chosen (studies)',
                                 min=0.0, min_exclusive=True, runtime=True)
-    z_bandwidth: float = param(20.0, 'rad/s', 'z_torque: bandwidth of its top-end string torque estimate',
-                               'chosen', min=0.0, min_exclusive=True, max=1e4, runtime=True)
+    z_bandwidth: float = param(5.0, 'rad/s', 'z_torque: bandwidth of its top-end string torque estimate',
+                               'chosen (studies)', min=0.0, min_exclusive=True, max=1e4, runtime=True)
     z_mean_time_constant: float = param(10.0, 's', 'z_torque: time constant of the mean string torque',
                                         'chosen', min=0.0, min_exclusive=True, runtime=True)
     lqr_design_slope: float = param(-520.0, 'N m s/rad', 'lqr: friction slope dT_lob/dOmega1 the design assumes '
-                                    '(negative: Stribeck)', 'chosen (studies)', min=-1e5, max=1e5)
+                                    '(negative: Stribeck)', 'chosen: about the steepest slope of Eq. (4) for T_d up '
+                                    'to 1.3 x nominal (-517.9 at 1.0 rad/s; tested)', min=-1e5, max=1e5)
     lqr_q_twist: float = param(1.0, '1/rad^2', 'lqr: weight on the twist error', 'chosen (studies)', min=0.0)
     lqr_q_omega1: float = param(1.0, 's^2/rad^2', 'lqr: weight on the bit speed error', 'chosen (studies)',
                                 min=0.0)
@@ -63,7 +66,7 @@ class ControllerParams:
     lqr_friction_time_constant: float = param(5.0, 's', 'lqr: time constant of the low-pass on T_lob_hat before it '
                                               'enters the command and the reference twist', 'chosen (studies)',
                                               min=0.0, min_exclusive=True, runtime=True)
-    lqr_twist_holds_friction: bool = param(True, '-', 'lqr: the reference twist is the one that holds T_lob_hat '
+    lqr_twist_holds_friction: bool = param(True, '-', 'lqr, with friction_compensation: the reference twist is the one that holds T_lob_hat '
                                            '(else the integrator must build it)', 'chosen (studies)', runtime=True)
     lqr_omega2_estimate: bool = param(True, '-', "lqr: feed back the observer's Omega2_hat (Omega1_hat + twist rate) "
                                       'instead of the raw measured Omega2 (less noise into T2)', 'chosen (studies)',

@@ -28,7 +28,7 @@ N_STATE = 4
 class ObserverParams:
     """Kalman filter tuning of the friction observer (its string model is the node's DrillstringParams)."""
 
-    observer_t_lob_rate: float = param(100.0, 'N m/s^0.5', 'random-walk intensity of T_lob in the filter '
+    observer_t_lob_rate: float = param(30.0, 'N m/s^0.5', 'random-walk intensity of T_lob in the filter '
                                        '(larger: tracks friction changes faster, passes more noise)',
                                        'chosen (studies)', min=0.0, min_exclusive=True, max=1e7)
     observer_sigma_omega2: float = param(0.05, 'rad/s', 'measurement noise of Omega2 the filter assumes',

@@ -9,6 +9,8 @@ Metrics, over a run of duration T (each column's unit in its name):
 - ``settling_time_s``: time until Omega1 last leaves Omega_ref +- 5 %; nan = not settled (outside the band
   in the last second);
 - ``peak_t2_n_m``: largest |T2| applied to the table;
+- ``t2_at_limit_fraction``: share of the last 50 s with the torque command at the controller's limit (a law
+  that chatters between its limits shows here, even where the bit looks calm);
 - ``omega1_hat_rms_error_rad_s``, ``t_lob_hat_rms_error_n_m``: RMS of the observer's estimate minus the
   truth after 10 s (the Omega1 estimate is the observer's in every mode; T_lob_hat is the compensator's);
 - ``omega1_hat_rms_error_pct``, ``t_lob_hat_rms_error_pct``: the same relative to Omega_ref and to the mean T_lob.
@@ -23,24 +25,23 @@ import numpy as np
 
 from ..analysis.metrics import settling_time, stick_slip_severity, stuck_fraction
 from ..core.params import (CompensatorParams, ControllerParams, FrictionParams, NoiseParams, SetpointParams,
-                           TimingParams)
+                           TimingParams, from_mapping)
 from ..core.summary import STUCK_SPEED
 from ..core.twin import NonFiniteStateError, TwinConfig, run_monolithic
-from .spec import Cell, StudySpec
+from .spec import FAIR, Cell, StudySpec
 
 LATE_S = 50.0          # [s] the window of the stick-slip metrics: the run's last 50 s
 ESTIMATE_AFTER_S = 10.0
 SEVERITY_MAX = 0.1
 NOMINAL = FrictionParams()
-# every controller of a study gets the same limits unless its controller_params say otherwise (issue 7)
-FAIR = {'torque_min': -10000.0, 'torque_max': 10000.0, 'setpoint_ramp': 1.0, 'saturation_tolerance': 1000.0}
 
 
 def cell_config(spec: StudySpec, cell: Cell) -> TwinConfig:
     """The twin of one cell: a step to Omega_ref at t = 0 (the controller's ramp shapes it)."""
     rock = replace(NOMINAL, t_d=NOMINAL.t_d * cell.t_d_scale)
     model = replace(rock, t_d=rock.t_d * cell.friction_model_scale)
-    controller = ControllerParams(mode=cell.controller, **{**FAIR, **spec.controller_params.get(cell.controller, {})})
+    controller = from_mapping(ControllerParams, {**FAIR, 'mode': cell.controller,
+                                                 **spec.controller_params.get(cell.controller, {})})
     noise = NoiseParams(sigma_omega2=spec.sigma_omega2, sigma_t2=spec.sigma_t2, noise_seed=spec.noise_seed) \
         if cell.noise else NoiseParams()
     return TwinConfig(friction=rock, friction_model=model, controller=controller,
@@ -53,8 +54,8 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
-def metrics(run: Any, omega_ref: float) -> dict[str, Any]:
-    """The metric columns (module docstring) of one run."""
+def metrics(run: Any, omega_ref: float, torque_limits: tuple[float, float] = (-math.inf, math.inf)) -> dict[str, Any]:
+    """The metric columns (module docstring) of one run; ``torque_limits`` (min, max) of its controller."""
     t, w = run.t, run.omega1
     late = t >= t[-1] - LATE_S
     after = t >= ESTIMATE_AFTER_S
@@ -70,6 +71,8 @@ def metrics(run: Any, omega_ref: float) -> dict[str, Any]:
         'stick_slip_free': bool(lowest >= STUCK_SPEED and math.isfinite(severity) and abs(severity) < SEVERITY_MAX),
         'settling_time_s': settling_time(t, w, omega_ref, 0.05, t[0]),
         'peak_t2_n_m': float(np.max(np.abs(run.t2_applied))),
+        't2_at_limit_fraction': float(np.mean((run.t2_command[late] <= torque_limits[0])
+                                              | (run.t2_command[late] >= torque_limits[1]))),
         'omega1_hat_rms_error_rad_s': w_err,
         'omega1_hat_rms_error_pct': 100.0 * w_err / abs(omega_ref) if omega_ref else math.nan,
         't_lob_hat_rms_error_n_m': t_err,
@@ -78,8 +81,8 @@ def metrics(run: Any, omega_ref: float) -> dict[str, Any]:
 
 
 METRICS = ('severity', 'stuck_fraction', 'min_omega1_late_rad_s', 'stick_slip_free', 'settling_time_s',
-           'peak_t2_n_m', 'omega1_hat_rms_error_rad_s', 'omega1_hat_rms_error_pct', 't_lob_hat_rms_error_n_m',
-           't_lob_hat_rms_error_pct')
+           'peak_t2_n_m', 't2_at_limit_fraction', 'omega1_hat_rms_error_rad_s', 'omega1_hat_rms_error_pct',
+           't_lob_hat_rms_error_n_m', 't_lob_hat_rms_error_pct')
 AXES = ('omega_ref_rad_s', 't_d_scale', 't_d_n_m', 'controller', 'compensator', 'friction_model_scale', 'noise')
 
 
@@ -90,8 +93,10 @@ def run_cell(spec: StudySpec, cell: Cell) -> dict[str, Any]:
                            'compensator': cell.compensator, 'friction_model_scale': cell.friction_model_scale,
                            'noise': cell.noise}
     try:
+        cfg = cell_config(spec, cell)
+        limits = (cfg.controller.torque_min, cfg.controller.torque_max)
         row.update({k: (v if isinstance(v, bool) else float(v))
-                    for k, v in metrics(run_monolithic(cell_config(spec, cell)), cell.omega_ref).items()})
+                    for k, v in metrics(run_monolithic(cfg), cell.omega_ref, limits).items()})
         row['error'] = ''
     except NonFiniteStateError as exc:
         row.update({m: (False if m == 'stick_slip_free' else math.nan) for m in METRICS})

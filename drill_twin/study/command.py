@@ -2,12 +2,14 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from ..core.config import ConfigError
 from .output import heat_maps, write_csv, write_parquet
 from .runner import Bar, run_dask, run_local
 from .spec import StudySpec, load
@@ -41,11 +43,19 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
 def cmd_study(args: argparse.Namespace) -> int:
     spec = load(Path(args.spec))
     out = Path(args.out or f'results/studies/{spec.name}')
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f'--out {out}: exists and is not a directory')
     out.mkdir(parents=True, exist_ok=True)
-    where = f'the Dask cluster at {args.scheduler}' if args.scheduler else f'{args.workers or "every"} local core(s)'
-    print(f'study {spec.name}: {spec.size} cells of {spec.duration_s:g} s on {where}', file=sys.stderr)
+    workers = args.workers or os.cpu_count() or 1
+    where = f'the Dask cluster at {args.scheduler}' if args.scheduler else f'{workers} local process(es)'
+    print(f'{spec.name}: {spec.size} cells of {spec.duration_s:g} s on {where}', file=sys.stderr)
     start = time.monotonic()
-    rows = run_study(spec, args.scheduler, args.workers, progress=not args.quiet)
+    try:
+        rows = run_study(spec, args.scheduler, workers, progress=not args.quiet)
+    except (OSError, TimeoutError, ValueError) as exc:   # a scheduler that cannot be reached or parsed
+        if not args.scheduler:
+            raise
+        raise ConfigError(f'--scheduler {args.scheduler}: {type(exc).__name__}: {exc}') from None
     elapsed = time.monotonic() - start
     written = [write_csv(rows, out / 'cells.csv'), write_parquet(rows, out / 'cells.parquet')]
     if not args.no_plots:
@@ -56,6 +66,13 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 1 if any(r['error'] for r in rows) else 0
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'{value} is not a positive number of processes')
+    return value
+
+
 def add_parser(sub: Any) -> None:
     s = sub.add_parser('study', help='run a grid of monolithic cells (local cores or a Dask cluster)',
                        description='Run a study: every cell of the grid in SPEC through the monolithic loop; '
@@ -63,7 +80,7 @@ def add_parser(sub: Any) -> None:
                                    'studies/surface_control.yaml --scheduler tcp://10.0.0.5:8786')
     s.add_argument('spec', help='study spec (YAML): see studies/*.yaml')
     s.add_argument('--out', help='output directory (default: results/studies/<name>)')
-    s.add_argument('--workers', type=int, help='local processes (default: one per core)')
+    s.add_argument('--workers', type=_positive, help='local processes (default: one per core)')
     s.add_argument('--scheduler', help='address of a Dask scheduler, e.g. tcp://host:8786 (default: local cores)')
     s.add_argument('--no-plots', action='store_true', help='table only, no heat maps')
     s.add_argument('--quiet', action='store_true', help='no progress bar')

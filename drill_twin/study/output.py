@@ -59,8 +59,8 @@ def heat_maps(rows: list[dict[str, Any]], out: Path, metric: str = 'severity') -
                 if (r['controller'], r['compensator'], r['friction_model_scale'], r['noise']) == (ctrl, comp, fm, noise):
                     i, j = scales.index(r['t_d_scale']), refs.index(r['omega_ref_rad_s'])
                     grid[i, j], free[i, j] = r[metric], r['stick_slip_free']
-            image = ax.imshow(np.clip(grid, 0.0, 2.0), origin='lower', aspect='auto', cmap='magma_r', vmin=0.0,
-                              vmax=2.0, extent=_extent(refs, scales))
+            image = ax.pcolormesh(_edges(refs), _edges(scales), np.clip(grid, 0.0, 2.0), cmap='magma_r', vmin=0.0,
+                                  vmax=2.0)
             ax.set_title(f"{ctrl}: {int(free.sum())}/{free.size} free")
             ax.set_xlabel('Ω_ref [rad/s]')
         axes[0][0].set_ylabel('T_d / nominal 500 N m')
@@ -74,7 +74,10 @@ def heat_maps(rows: list[dict[str, Any]], out: Path, metric: str = 'severity') -
     return paths
 
 
-def _extent(xs: list[float], ys: list[float]) -> tuple[float, float, float, float]:
-    dx = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5
-    dy = (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.05
-    return (xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy)
+def _edges(values: list[float]) -> np.ndarray:
+    """Cell edges around sorted ``values`` (midpoints; uneven grids keep each cell over its own value)."""
+    v = np.asarray(values, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate(([v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]))

@@ -26,11 +26,15 @@ from typing import Any
 import numpy as np
 
 from ..core.config import NAME, ConfigError, _load_yaml
-from ..core.params import COMPENSATOR_MODES, CONTROLLER_MODES, ControllerParams, ParameterError, validate_value
+from ..core.params import COMPENSATOR_MODES, CONTROLLER_MODES, ControllerParams, ParameterError, from_mapping
 
 KEYS = {'name', 'description', 'duration_s', 'rate_hz', 'omega_ref', 't_d_scale', 'controller', 'compensator',
         'friction_model_scale', 'noise', 'sigma_omega2', 'sigma_t2', 'noise_seed', 'controller_params'}
 MAX_CELLS = 10_000_000
+MAX_STEPS = 2_000_000          # steps per cell (about 0.5 GB of trajectory)
+MIN_DURATION_S = 60.0          # [s] the metrics read the last 50 s and the estimates after 10 s
+# every controller of a study gets the same limits unless its controller_params say otherwise (issue 7)
+FAIR = {'torque_min': -10000.0, 'torque_max': 10000.0, 'setpoint_ramp': 1.0, 'saturation_tolerance': 1000.0}
 
 
 class SpecError(ConfigError):
@@ -85,6 +89,8 @@ def _numbers(where: str, key: str, value: Any, lo: float, hi: float, lo_open: bo
         start, stop, step = (_numbers(where, f'{key}.{k}', [value[k]], -1e9, 1e9)[0] for k in ('start', 'stop', 'step'))
         if step <= 0 or stop < start:
             raise SpecError(f'{where}{key}: expected step > 0 and stop >= start (got {value})')
+        if (stop - start) / step + 1 > MAX_CELLS:
+            raise SpecError(f'{where}{key}: {int((stop - start) / step) + 1} values, more than {MAX_CELLS} cells')
         value = np.round(np.arange(start, stop + step * 1e-9, step), 12).tolist()
     if not isinstance(value, (list, tuple)):
         value = [value]
@@ -97,6 +103,8 @@ def _numbers(where: str, key: str, value: Any, lo: float, hi: float, lo_open: bo
         if v < lo or v > hi or (lo_open and v == lo):
             raise SpecError(f"{where}{key}: {v!r} outside {'(' if lo_open else '['}{lo}, {hi}]")
         out.append(float(v))
+    if len(set(out)) != len(out):
+        raise SpecError(f'{where}{key}: {sorted({v for v in out if out.count(v) > 1})} given more than once')
     return tuple(out)
 
 
@@ -106,7 +114,10 @@ def _choices(where: str, key: str, value: Any, allowed: tuple) -> tuple:
         raise SpecError(f'{where}{key}: empty (the grid would have no cells)')
     for v in value:
         if v not in allowed or isinstance(v, bool) != isinstance(allowed[0], bool):
-            raise SpecError(f"{where}{key}: unknown {v!r} (expected one of {', '.join(map(str, allowed))})")
+            hint = " (YAML reads an unquoted off/on as false/true: write 'off')" if isinstance(v, bool) else ''
+            raise SpecError(f"{where}{key}: unknown {v!r} (expected one of {', '.join(map(str, allowed))}){hint}")
+    if len(set(value)) != len(value):
+        raise SpecError(f'{where}{key}: {value} holds a value more than once')
     return tuple(value)
 
 
@@ -122,9 +133,12 @@ def parse(data: Any, where: str = '') -> StudySpec:
     if not isinstance(name, str) or not NAME.fullmatch(name) or set(name) == {'.'}:
         raise SpecError(f'{where}name={name!r} must be a file name: letters, digits, _ . -')
     kw: dict[str, Any] = {'name': name, 'description': str(s.get('description', ''))}
-    kw['duration_s'] = _numbers(where, 'duration_s', s.get('duration_s', 150.0), 0.0, 1e6, lo_open=True)[0]
+    kw['duration_s'] = _numbers(where, 'duration_s', s.get('duration_s', 150.0), MIN_DURATION_S, 1e6)[0]
     kw['rate_hz'] = _numbers(where, 'rate_hz', s.get('rate_hz', 100.0), 1.0, 10000.0)[0]
-    kw['omega_ref'] = _numbers(where, 'omega_ref', s.get('omega_ref', [10.0]), -100.0, 100.0)
+    if kw['duration_s'] * kw['rate_hz'] > MAX_STEPS:
+        raise SpecError(f"{where}duration_s x rate_hz = {kw['duration_s'] * kw['rate_hz']:.0f} steps a cell, more "
+                        f'than {MAX_STEPS} (each cell holds its whole trajectory in memory)')
+    kw['omega_ref'] = _numbers(where, 'omega_ref', s.get('omega_ref', [10.0]), 0.0, 100.0, lo_open=True)
     kw['t_d_scale'] = _numbers(where, 't_d_scale', s.get('t_d_scale', [1.0]), 0.0, 100.0)
     kw['friction_model_scale'] = _numbers(where, 'friction_model_scale', s.get('friction_model_scale', [1.0]),
                                           0.0, 100.0)
@@ -141,17 +155,21 @@ def parse(data: Any, where: str = '') -> StudySpec:
     if not isinstance(overrides, dict):
         raise SpecError(f'{where}controller_params: expected a mapping of controller mode to parameters')
     allowed = {f.name for f in fields(ControllerParams)} - {'mode'}
+    fair = FAIR
     for mode, values in overrides.items():
         _choices(where, 'controller_params', [mode], CONTROLLER_MODES)
+        if mode not in kw['controller']:
+            raise SpecError(f"{where}controller_params.{mode}: {mode} is not in the grid's controller list "
+                            f"({', '.join(kw['controller'])}): these parameters would be used nowhere")
         if not isinstance(values, dict):
             raise SpecError(f'{where}controller_params.{mode}: expected a mapping of parameter to value')
         for k, v in values.items():
             if k not in allowed:
                 raise SpecError(f"{where}controller_params.{mode}: unknown parameter {k!r}")
-            try:
-                validate_value(ControllerParams, k, v)
-            except ParameterError as exc:
-                raise SpecError(f'{where}controller_params.{mode}: {exc}') from None
+        try:   # every value, and the record as a whole (torque_min below torque_max), as the cells will use it
+            from_mapping(ControllerParams, {**fair, 'mode': mode, **values})
+        except ParameterError as exc:
+            raise SpecError(f'{where}controller_params.{mode}: {exc}') from None
     kw['controller_params'] = {m: dict(v) for m, v in overrides.items()}
     spec = StudySpec(**kw)
     if spec.size > MAX_CELLS:
