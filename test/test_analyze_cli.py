@@ -115,3 +115,25 @@ def test_export_to_parquet_and_load_as_a_dataframe_give_the_csv_columns(tmp_path
         assert np.array_equal(df[name].to_numpy(), csv_data[:, i]), name
     arrays = drill_twin.load(bag, arrays=True)
     assert list(arrays) == header and isinstance(arrays['omega1_rad_s'], np.ndarray)
+
+
+def test_a_bag_from_before_the_observer_is_read_with_the_signals_it_carries(tmp_path):
+    """friction_estimate as recorded before 2026-12-15 (joint 'bit', effort T_lob_hat only): analyze and
+    export read it; the export has T_lob_hat and no Omega1_hat column."""
+    from drill_twin import wire
+    bag = tmp_path / 'old'
+    w = BagWriter(bag)
+    js = w.add_topic('/drill/joint_states', 'sensor_msgs/msg/JointState', QOS)
+    fe = w.add_topic('/drill/friction_estimate', 'sensor_msgs/msg/JointState', QOS)
+    for k in range(N):
+        sec, nsec = divmod(k * 10_000_000, 1_000_000_000)
+        w.write(js, JOINT_STATES.encode(sec, nsec, [0.0, 0.0, 1.0, 1.0, 3000.0, 500.0]), k * 10_000_000, 1)
+        w.write(fe, wire.encode_joint_state(sec, nsec, '', ['bit'], effort=[490.0]), k * 10_000_000, 1)
+    w.close({'note': 'old layout'})
+    assert analyze(bag, tmp_path / 'out').returncode == 0
+    out = tmp_path / 'old.csv'
+    r = subprocess.run([str(BIN / 'drill-twin'), 'export', str(bag), '--out', str(out)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    header = out.read_text().splitlines()[0].split(',')
+    assert 't_lob_hat_Nm' in header and 'omega1_hat_rad_s' not in header

@@ -24,6 +24,9 @@ def plot_run(rec: Recording, out: Path) -> Path:
     ref = rec.reference_at_joint_states()
     if not np.isnan(ref).all():
         ax.plot(js.t, ref, 'k--', lw=1, label='setpoint Ω_ref')
+    fe = rec.series.get('/friction_estimate')
+    if fe is not None and 'omega1_hat' in fe.columns:   # bags from before the observer have no Omega1_hat
+        ax.plot(fe.t, fe.columns['omega1_hat'], ':', lw=1, label='estimate Ω̂1 (surface observer)')
     ax.set_ylabel('speed [rad/s]')
     ax.legend(loc='best')
     ax = axes[1]

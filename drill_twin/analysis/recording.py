@@ -9,7 +9,7 @@ import numpy as np
 from ..bag.reader import Bag, BagError, open_bag
 from ..core.wiring import Topic
 from ..interface.topics import JOINT_STATE, Decoder, series as wiring_series
-from ..wire import WireError
+from ..wire import WireError, decode_joint_state
 
 # topic-name suffix -> the wiring topic (its signals are the series' columns after t)
 SERIES: dict[str, Topic] = wiring_series()
@@ -51,6 +51,21 @@ class Recording:
         return np.interp(js.t, t_used, cmd.columns['omega_ref'])
 
 
+def _carried(spec: Topic, data: bytes) -> Decoder | None:
+    """A decoder for the signals of ``spec`` that this message carries (an older layout of the topic: e.g.
+    friction_estimate before the observer held T_lob_hat only), or None when it carries none or no JointState."""
+    try:
+        msg = decode_joint_state(data)
+    except WireError:
+        return None
+    present = []
+    for signal in spec.signals:
+        field, joint = spec.slot(signal)
+        if joint in msg.name and len(getattr(msg, field)) == len(msg.name):
+            present.append(signal)
+    return Decoder(spec, tuple(present)) if present else None
+
+
 def read_recording(path: str | Path) -> Recording:
     """Read a twin bag; raises BagError (naming the file) when it is not one."""
     bag: Bag = open_bag(path)
@@ -70,10 +85,14 @@ def read_recording(path: str | Path) -> Recording:
         try:
             rows[topic].append(decoders[topic](data))
         except WireError as exc:
-            raise BagError(f'{bag.path}: a message on {topic} does not decode: {exc}') from None
+            older = None if rows[topic] else _carried(wanted[topic], data)
+            if older is None:
+                raise BagError(f'{bag.path}: a message on {topic} does not decode: {exc}') from None
+            decoders[topic] = older   # a bag from before the topic carried all of today's signals
+            rows[topic].append(older(data))
     series = {}
     for topic, spec in wanted.items():
-        names = spec.signals
+        names = decoders[topic].signals
         arr = np.array(rows[topic], dtype=float).reshape(-1, 2 + len(names))
         order = np.argsort(arr[:, 0] * 1e9 + arr[:, 1], kind='stable')
         arr = arr[order]
