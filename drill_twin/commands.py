@@ -190,7 +190,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         recs[name] = read_recording(bag)
         wall[name] = result.wall_s
     base = twin_config(resolve(params, load_scenario(scenario_path(PAPER_RUNS[2]))))
-    report = write_report(recs, out, base, wall)
+    print('report: monolithic runs for the stick-slip map and the printed sign over 400 s, then the '
+          'surface-control study (progress below)', flush=True)
+    report = write_report(recs, out, base, wall, progress=True)
     print(f'wrote {report} (figures beside it)')
     return 0
 

@@ -133,7 +133,8 @@ def _creep_lines(base: TwinConfig) -> list[str]:
             f"{num(e.below, 'rad/s')} it creeps at {num(creep, 'rad/s')}."]
 
 
-def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wall: dict[str, float]) -> Path:
+def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wall: dict[str, float],
+                 progress: bool = False) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     m = {name: metrics_of(rec) for name, rec in recs.items()}
     ol, pi, pc, ps = (m[n] for n in PAPER_RUNS)
@@ -212,7 +213,7 @@ def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wa
               *_creep_lines(base),
               '']
     from .report_beyond import section
-    lines += section(out_dir)
+    lines += section(out_dir, progress)
     report = out_dir / 'report.md'
     report.write_text('\n'.join(lines))
     return report
