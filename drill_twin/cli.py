@@ -53,7 +53,10 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument('--overwrite', action='store_true', help='replace an existing bag of the same name')
         s.add_argument('--one-process', action='store_true',
                        help='run the four nodes composed in one process (the `twin` executable)')
-    scenario_cmd('monolithic', 'run a scenario in this process, without ROS', cmd_monolithic)
+    mono = scenario_cmd('monolithic', 'run a scenario in this process, without ROS', cmd_monolithic)
+    mono.add_argument('--bag', help='also write the run as a bag with the topics of a recorded run, e.g. '
+                                    'bags/mono (analyze, compare and export read it)')
+    mono.add_argument('--overwrite', action='store_true', help='replace an existing bag at --bag')
     a = sub.add_parser('analyze', help='metrics (printed and JSON) and plots of a recorded run')
     a.add_argument('bag', help='bag directory or .mcap file')
     a.add_argument('--out', help='output directory (default: results/<bag name>)')

@@ -28,6 +28,13 @@ def cmd_monolithic(args: argparse.Namespace) -> int:
     print(f'{scenario.name}: monolithic, {len(traj.t) - 1} steps in {wall:.3f} s wall')
     for line in summarize(traj.t, traj.omega1, traj.omega2).lines():
         print('  ' + line)
+    if args.bag:
+        from .bag.from_run import write_run_bag
+        from .core.params import TimingParams
+        timing = records["plant"][TimingParams]
+        contents = write_run_bag(traj, records, Path(args.bag), timing.period_ns, overwrite=args.overwrite)
+        print(f'  wrote {args.bag}: {sum(t.count for t in contents.topics)} messages, the topics of a recorded run '
+              '(drill-twin analyze / compare / export read it)')
     return 0
 
 

@@ -137,3 +137,31 @@ def test_a_bag_from_before_the_observer_is_read_with_the_signals_it_carries(tmp_
     assert r.returncode == 0, r.stderr
     header = out.read_text().splitlines()[0].split(',')
     assert 't_lob_hat_Nm' in header and 'omega1_hat_rad_s' not in header
+
+
+def test_a_monolithic_run_written_as_a_bag_equals_the_recorded_four_process_run(tmp_path, ros_domain):
+    """`drill-twin monolithic --bag` and `drill-twin run` (four processes, recorded) of the same 10 s: every
+    column drill_twin.load gives is equal bit for bit, and rosbags reads the monolithic bag's topics."""
+    import numpy as np
+    import yaml
+    from rosbags.highlevel import AnyReader
+    import drill_twin
+    from conftest import ROOT
+    scenario = tmp_path / 'short.yaml'
+    text = yaml.safe_load((ROOT / 'scenarios' / 'paper_pi_compensation.yaml').read_text())
+    text['scenario'].update(name='short', duration_s=10.0)
+    scenario.write_text(yaml.safe_dump(text))
+    mono = tmp_path / 'mono'
+    r = subprocess.run([str(BIN / 'drill-twin'), 'monolithic', str(scenario), '--bag', str(mono)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([str(BIN / 'drill-twin'), 'run', str(scenario), '--bag-dir', str(tmp_path / 'bags'),
+                        '--log-dir', str(tmp_path / 'logs'), '--quiet'], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    a, b = drill_twin.load(mono, arrays=True), drill_twin.load(tmp_path / 'bags' / 'short', arrays=True)
+    assert list(a) == list(b) and len(a['t_s']) == 1001
+    for name in a:
+        assert a[name].tobytes() == b[name].tobytes(), name
+    with AnyReader([mono]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts['/drill/joint_states'] == counts['/drill/clock'] == 1001

@@ -1,0 +1,38 @@
+"""A monolithic run written as a twin bag: the same topics, layouts, stamps (simulation time, k * period),
+clock and parameter snapshot a recorded lockstep run has, so ``analyze``, ``compare``, ``export`` and
+``drill_twin.load`` read both the same way."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..core.config import ros_parameter_file
+from ..core.wiring import TWIN
+from ..interface import qos
+from ..interface.topics import CLOCK, CLOCK_TYPE, JOINT_STATE, layout
+from ..wire import encode_clock
+from .writer import PARAMETERS_KEY, BagContents, BagWriter
+
+SOURCE_KEY = 'drill_twin.source'
+
+
+def write_run_bag(run: Any, records: dict[str, dict[type, Any]], bag_dir: Path, period_ns: int,
+                  namespace: str = 'drill', overwrite: bool = False) -> BagContents:
+    """Every stepped topic of the wiring and the clock, one message per step of ``run`` (a Trajectory),
+    stamped and logged at k * ``period_ns``; the nodes' parameters as the recorder writes them."""
+    writer = BagWriter(bag_dir, overwrite=overwrite)
+    profiles = [qos.twin(lockstep=True).rosbag2()]
+    channels = [(writer.add_topic(f'/{namespace}/{t.name}', JOINT_STATE, profiles), layout(t),
+                 [getattr(run, s) for s in t.signals]) for t in TWIN.topics]
+    clock = writer.add_topic(f'/{namespace}/{CLOCK}', CLOCK_TYPE, profiles)
+    snapshot = yaml.safe_dump(ros_parameter_file(records, namespace), sort_keys=False)
+    writer.add_metadata(PARAMETERS_KEY, snapshot)
+    for k in range(len(run.t)):
+        ns = k * period_ns
+        sec, nsec = divmod(ns, 1_000_000_000)
+        writer.write(clock, encode_clock(sec, nsec), ns, ns)
+        for channel, lay, columns in channels:
+            writer.write(channel, lay.encode(sec, nsec, [float(c[k]) for c in columns]), ns, ns)
+    return writer.close({PARAMETERS_KEY: snapshot, SOURCE_KEY: 'monolithic loop (drill-twin monolithic --bag)'})
