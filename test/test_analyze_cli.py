@@ -165,3 +165,15 @@ def test_a_monolithic_run_written_as_a_bag_equals_the_recorded_four_process_run(
     with AnyReader([mono]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts['/drill/joint_states'] == counts['/drill/clock'] == 1001
+
+
+def test_analyze_draws_the_phase_portrait_friction_curve_and_armature(tmp_path):
+    """A monolithic stick-slip run written as a bag: analyze writes the time plots and the phase-plane figure."""
+    mono = tmp_path / 'low'
+    r = subprocess.run([str(BIN / 'drill-twin'), 'monolithic', 'low_speed_stick_slip', '--bag', str(mono)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    r = analyze(mono, tmp_path / 'out')
+    assert r.returncode == 0, r.stderr
+    for name in ('low.png', 'low_phase.png'):
+        assert (tmp_path / 'out' / name).stat().st_size > 30_000, name

@@ -11,6 +11,7 @@ import numpy as np
 from ..core.config import ConfigError
 from .fmt import num, pct, span
 from .metrics import run_metrics
+from .phase_plots import plot_phase
 from .plots import plot_run, plot_signal
 from .recording import Recording, read_recording
 
@@ -98,7 +99,19 @@ def analyze(bag: Path, out_dir: Path, window=None) -> tuple[dict, list[Path]]:
     m = metrics_of(rec, window)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'metrics.json').write_text(json.dumps(_clean(m), indent=2) + '\n')
-    return m, [plot_run(rec, out_dir / f'{rec.name}.png')]
+    return m, [plot_run(rec, out_dir / f'{rec.name}.png'),
+               plot_phase(rec, out_dir / f'{rec.name}_phase.png', _plant_parameters(bag), tuple(m['window_s']))]
+
+
+def _plant_parameters(bag: Path) -> dict | None:
+    """The plant's parameters from the bag's snapshot, or None (a bag without one still gets its figures)."""
+    from ..bag.reader import BagError
+    from ..redrive import _parameter_snapshot
+    try:
+        snapshot = _parameter_snapshot(Path(bag))
+    except BagError:
+        return None
+    return next((v for k, v in snapshot.items() if k.endswith('/plant')), None)
 
 
 def compare(bags: Sequence[Path], out_dir: Path, window=None) -> tuple[list[dict], list[Path]]:
