@@ -177,3 +177,15 @@ def test_analyze_draws_the_phase_portrait_friction_curve_and_armature(tmp_path):
     assert r.returncode == 0, r.stderr
     for name in ('low.png', 'low_phase.png'):
         assert (tmp_path / 'out' / name).stat().st_size > 30_000, name
+
+
+def test_compare_overlays_speeds_and_torques_and_tabulates_with_units(tmp_path):
+    a, b = step_bag(tmp_path / 'a'), step_bag(tmp_path / 'b')
+    r = subprocess.run([str(BIN / 'drill-twin'), 'compare', str(a), str(b), '--out', str(tmp_path / 'cmp')],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in (tmp_path / 'cmp').iterdir())
+    assert names == ['compare.json', 'compare.md', 'compare_bit_speed.png', 'compare_table_speed.png',
+                     'compare_table_torque.png', 'compare_torque_on_bit.png']
+    header = (tmp_path / 'cmp' / 'compare.md').read_text().splitlines()[0]
+    assert '[rad/s]' in header and '[N m]' in header and '[s]' in header

@@ -120,7 +120,11 @@ def compare(bags: Sequence[Path], out_dir: Path, window=None) -> tuple[list[dict
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'compare.json').write_text(json.dumps(_clean(ms), indent=2) + '\n')
     pngs = [plot_signal(recs, 'omega1', out_dir / 'compare_bit_speed.png', 'Bit speed Ω1', 'Ω1 [rad/s]'),
-            plot_signal(recs, 'omega2', out_dir / 'compare_table_speed.png', 'Table speed Ω2', 'Ω2 [rad/s]')]
+            plot_signal(recs, 'omega2', out_dir / 'compare_table_speed.png', 'Table speed Ω2', 'Ω2 [rad/s]'),
+            plot_signal(recs, 't2_applied', out_dir / 'compare_table_torque.png', 'Table torque T2', 'T2 [N m]',
+                        reference=False),
+            plot_signal(recs, 't_lob', out_dir / 'compare_torque_on_bit.png', 'Torque on bit T_lob', 'T_lob [N m]',
+                        reference=False)]
     return ms, pngs
 
 
