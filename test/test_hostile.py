@@ -300,9 +300,14 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
             assert max(drops) <= 2.0 * ramp_step, f'largest drop {max(drops):.1f} N m a tick'
             assert sum(1 for d in drops if d > 0.5 * ramp_step) >= 0.5 * before / ramp_step   # it ramps down
         node.destroy_node()
-    finally:
+    except AssertionError as exc:
         rclpy.try_shutdown(context=context)
         outs.update(_stopped(procs))
+        raise AssertionError(f"{exc}\n" + '\n'.join(f'--- {n}:\n{t[-1500:]}' for n, t in outs.items())) from None
+    finally:
+        rclpy.try_shutdown(context=context)
+        if not outs:
+            outs.update(_stopped(procs))
     for name in reporters:   # dead after dead_after_steps (5) of its own steps without a fresh sample
         assert any('is dead: no fresh sample for 5 steps' in ln and t in ln for ln in outs[name].splitlines()
                    for t in victim_topics), outs[name]
@@ -338,6 +343,10 @@ def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domai
         end = time.monotonic() + 60
         while min(len(a) for a in arrivals.values()) < 200 and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+        started = {name: len(a) for name, a in arrivals.items()}
+        if min(started.values()) < 200:   # the twin never ran: say why (every node's output) rather than later
+            node.destroy_node()
+            raise AssertionError(f'{victim} published {started} in 60 s before any stop')
         procs[victim].send_signal(signal.SIGSTOP)
         time.sleep(1.5)
         procs[victim].send_signal(signal.SIGCONT)
@@ -347,9 +356,14 @@ def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domai
         for name, a in arrivals.items():   # it publishes again, at its rate
             assert sum(1 for t in a if t > resumed + 1.0) >= 100, (name, len(a))
         node.destroy_node()
-    finally:
+    except AssertionError as exc:
         rclpy.try_shutdown(context=context)
         outs.update(_stopped(procs))
+        raise AssertionError(f"{exc}\n" + '\n'.join(f'--- {n}:\n{t[-1500:]}' for n, t in outs.items())) from None
+    finally:
+        rclpy.try_shutdown(context=context)
+        if not outs:
+            outs.update(_stopped(procs))
     for name in reporters:
         text = outs[name]
         assert 'is dead' in text and 'is alive again' in text, (name, text[-2000:])
