@@ -305,16 +305,18 @@ def test_a_use_sim_time_node_follows_the_lockstep_clock(tmp_path, ros_domain):
     t = threading.Thread(target=spin, daemon=True)
     t.start()
     try:
-        s = load_scenario(scenario_file(tmp_path, '  duration_s: 5.0\n  clock_mode: lockstep\n', 'simtime'))
+        # 60 s (~3 s of wall): the /clock mirror starts once the plant has discovered this node's reader, which
+        # a 5 s run (~0.2 s of wall) once outran in CI
+        s = load_scenario(scenario_file(tmp_path, '  duration_s: 60.0\n  clock_mode: lockstep\n', 'simtime'))
         result = run_scenario(s, resolve(CONFIG, s), tmp_path / 'run')
         assert result.exit_code == 0, result.messages
         end = time.monotonic() + 10
-        while (not seen or seen[-1] != 5_000_000_000) and time.monotonic() < end:
+        while (not seen or seen[-1] != 60_000_000_000) and time.monotonic() < end:
             time.sleep(0.05)
     finally:
         stop.set()
         t.join(10)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-    assert seen and seen[-1] == 5_000_000_000, seen[-5:]
+    assert seen and seen[-1] == 60_000_000_000, seen[-5:]
     assert all(b >= a for a, b in zip(seen, seen[1:]))   # simulation time never runs backwards
