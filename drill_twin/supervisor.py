@@ -35,12 +35,13 @@ def describe(rc: int) -> str:
     return f'exit code {rc}'
 
 
-def last_error(log: Path) -> str:
+def last_error(log: Path, levels: tuple[str, ...] = ('ERROR',)) -> str:
+    """The last line of ``log`` at one of ``levels`` (else its last line)."""
     try:
         lines = [ln.strip() for ln in log.read_text(errors='replace').splitlines() if ln.strip()]
     except OSError:
         return '(no log)'
-    errors = [ln for ln in lines if 'ERROR' in ln or ln.startswith('error')]
+    errors = [ln for ln in lines if any(level in ln for level in levels) or ln.startswith('error')]
     return (errors or lines or ['(no output)'])[-1]
 
 
@@ -58,6 +59,7 @@ class Supervisor:
         self.messages: list[str] = []
         self.code = 0
         self.signal: int | None = None
+        self.late: list[str] = []   # observers still running observer_grace_s after the others
 
     def _spawn(self, name: str, cmd: list[str]) -> None:
         with open(self.logs[name], 'wb') as out:
@@ -82,6 +84,8 @@ class Supervisor:
             self.stop_all()
             for s, handler in previous.items():
                 signal.signal(s, handler)
+        for name in self.late:   # stopped now: what it said it lacked
+            self.messages.append(f"{name}: {last_error(self.logs[name], ('ERROR', 'WARN'))}")
         for name, p in self.procs.items():
             if p.returncode not in (0, None) and not any(m.startswith(name + ' ') for m in self.messages):
                 self._fail(f'{name} exited with {describe(p.returncode)}: {last_error(self.logs[name])}')
@@ -112,7 +116,7 @@ class Supervisor:
                     if self.interrupt_observers:
                         self.signal_all(signal.SIGINT, self.observers)
                 elif now - main_done_at > self.observer_grace_s:
-                    late = sorted(n for n in self.observers if self.procs[n].poll() is None)
+                    late = self.late = sorted(n for n in self.observers if self.procs[n].poll() is None)
                     self._fail(f"{', '.join(late)} did not finish within {self.observer_grace_s:g} s of the "
                                'others (the recording is incomplete)')
                     return

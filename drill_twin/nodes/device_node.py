@@ -68,6 +68,7 @@ class DeviceNode(TwinNode):
         self.ros_clock_pub = self.ros_clock_listened = None
         if self.clock_pub is not None:
             self.gated.append((self.clock_pub, 0))
+            self.publishers_.append(self.clock_pub)   # recorded: its samples must be acknowledged before exit
             if self.bus is not None:
                 self.clock_listened = self.outside_listeners(self.clock_pub)
             # the ROS convention, for use_sim_time nodes: /clock, keep-last 1 (they may be best effort)

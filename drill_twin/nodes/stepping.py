@@ -74,7 +74,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         self.last_step = self.timing.steps if self.timing.duration_s > 0 else None
         self.inputs: list[Input] = []
         self.clock_input: Input | None = None   # realtime: whose sample time output stamps follow
-        self.publishers_: list[Any] = []
+        self.publishers_: list[Any] = []   # every stepped output (and the lockstep clock): awaited at the end
         self.step = 0              # the step whose output is published next
         self.last_progress = time.monotonic()
         self.finished = False

@@ -1,0 +1,31 @@
+"""The launcher's supervisor with real child processes: an observer that outlives its grace is named,
+with what it said it lacked."""
+from __future__ import annotations
+
+import sys
+
+from drill_twin.supervisor import Supervisor
+
+LATE_OBSERVER = ("import sys, time\n"
+                 "print('[WARN] [1.0] [drill.recorder]: /drill/clock: 59 of its steps are not in the bag', flush=True)\n"
+                 "time.sleep(60)\n")
+
+
+def test_an_observer_still_running_after_its_grace_fails_the_run_with_its_last_warning(tmp_path):
+    supervisor = Supervisor(tmp_path, [('plant', [sys.executable, '-c', 'pass']),
+                                       ('recorder', [sys.executable, '-c', LATE_OBSERVER])],
+                            observers=('recorder',), observer_grace_s=0.5)
+    assert supervisor.run() == 1
+    assert supervisor.messages[0] == ('recorder did not finish within 0.5 s of the others '
+                                      '(the recording is incomplete)')
+    assert any(m.startswith('recorder: [WARN]') and '59 of its steps are not in the bag' in m
+               for m in supervisor.messages), supervisor.messages
+    assert all(p.poll() is not None for p in supervisor.procs.values())   # nothing left running
+
+
+def test_observers_that_finish_in_time_leave_the_run_successful(tmp_path):
+    supervisor = Supervisor(tmp_path, [('plant', [sys.executable, '-c', 'pass']),
+                                       ('recorder', [sys.executable, '-c', 'import time; time.sleep(0.3)'])],
+                            observers=('recorder',), observer_grace_s=5.0)
+    assert supervisor.run() == 0
+    assert supervisor.messages == []
