@@ -23,6 +23,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-argcomplete</exec_depend>
   <!-- mcap, pyarrow, dask and distributed have no rosdep key verified here: requirements-ros.txt (pip) installs them -->
 
   <test_depend>python3-pytest</test_depend>

@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK
 """``drill-twin``: run scenarios through the four-process twin or the monolithic loop.
 
     drill-twin run SCENARIO [--params FILE] [--name NAME] [--namespace NS]
@@ -10,6 +11,7 @@
 
 SCENARIO is a scenario file or the name of one shipped in ``scenarios/``. Exit codes: 0 done,
 1 the run failed, 2 bad input (file, parameter), 3 a lockstep time-out, 130 interrupted.
+Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplete drill-twin)"``.
 """
 from __future__ import annotations
 
@@ -25,11 +27,34 @@ from .core.config import ConfigError
 from .core.twin import NonFiniteStateError
 
 
+EXAMPLES = {   # verb -> what its --help shows under "examples"
+    'run': ['drill-twin run paper_pi_compensation', 'drill-twin run my_scenario.yaml --name trial3 --no-record'],
+    'paper': ['drill-twin paper --bag-dir bags/paper'],
+    'monolithic': ['drill-twin monolithic paper_pi_compensation --bag bags/mono'],
+    'analyze': ['drill-twin analyze bags/paper_pi_compensation --window 40:60'],
+    'compare': ['drill-twin compare bags/paper_open_loop bags/paper_pi_compensation --out results/cmp'],
+    'export': ['drill-twin export bags/paper_pi_compensation --format parquet'],
+    'repair': ['drill-twin repair bags/killed_run'],
+    'replay': ['drill-twin replay bags/paper_pi_compensation --rate 2'],
+    'report': ['drill-twin report --out results/paper --overwrite'],
+    'redrive': ['drill-twin redrive bags/paper_pi_compensation --set controller.kp=40.0 --name kp40'],
+    'benchmark': ['drill-twin benchmark --quick'],
+    'soak': ['drill-twin soak --runs 5 --hogs 2'],
+    'study': ['drill-twin study studies/surface_control.yaml --scheduler tcp://10.0.0.5:8786'],
+}
+
+
+def epilog(verb: str) -> str:
+    return 'examples:\n' + '\n'.join(f'  {line}' for line in EXAMPLES[verb])
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog='drill-twin', description=__doc__.split('\n')[0])
+    p = argparse.ArgumentParser(prog='drill-twin', description=__doc__.split('\n')[0],
+                                epilog='verbs:\n' + __doc__.split('\n\n', 1)[1].replace('``', '').rstrip(),
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     from . import __version__
     p.add_argument('--version', action='version', version=f'drill-twin {__version__}')
-    sub = p.add_subparsers(dest='command', required=True)
+    sub = p.add_subparsers(dest='command', required=True, metavar='VERB')
 
     def scenario_cmd(name: str, help_: str, func) -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=help_)
@@ -42,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument('--name', help='run name (default: the scenario name)')
     r = sub.choices['run']
     paper = sub.add_parser('paper', help="run the paper's experiments through the four-process twin")
-    paper.add_argument('--params')
+    paper.add_argument('--params', help='ROS 2 parameter file (default: the package config/twin.yaml)')
     paper.set_defaults(func=cmd_paper)
     for s in (r, paper):
         s.add_argument('--namespace', default='drill', help='namespace of the twin (default: drill)')
@@ -63,9 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--window', help='START:END [s] for the late-window metrics (default: the last third)')
     a.set_defaults(func=cmd_analyze)
     c = sub.add_parser('compare', help='overlay runs in one figure and one table')
-    c.add_argument('bags', nargs='+')
-    c.add_argument('--out', default='results/compare')
-    c.add_argument('--window')
+    c.add_argument('bags', nargs='+', help='two or more bag directories or .mcap files')
+    c.add_argument('--out', default='results/compare', help='output directory (default: results/compare)')
+    c.add_argument('--window', help='START:END [s] for the late-window metrics (default: the last third)')
     c.set_defaults(func=cmd_compare)
     e = sub.add_parser('export', help='write every signal of a run as CSV or Parquet (units in the column names)',
                        description='Every recorded signal on the joint_states time base. Example: drill-twin export '
@@ -76,28 +101,28 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument('--format', choices=('csv', 'parquet'), help='default: from --out, else csv')
     e.set_defaults(func=cmd_export)
     rp = sub.add_parser('repair', help='rebuild a bag whose recorder was killed (metadata.yaml and the MCAP summary)')
-    rp.add_argument('bag')
+    rp.add_argument('bag', help='bag directory or .mcap file')
     rp.set_defaults(func=cmd_repair)
     rl = sub.add_parser('replay', help='publish a bag back on ROS 2 (as `ros2 run drill_twin replay`)',
                         add_help=False)
-    rl.add_argument('rest', nargs=argparse.REMAINDER)
+    rl.add_argument('rest', nargs=argparse.REMAINDER, help='the replay executable\'s arguments (drill-twin replay --help)')
     rl.set_defaults(func=lambda a: __import__('drill_twin.nodes.replay', fromlist=['run']).run(['replay', *a.rest]))
     rep = sub.add_parser('report', help="the paper's experiments through the twin, recorded, analysed, reported")
     rep.add_argument('--out', default='results/paper', help='report directory (default: results/paper)')
-    rep.add_argument('--params')
-    rep.add_argument('--bag-dir', default='bags')
-    rep.add_argument('--log-dir', default='log/drill_twin')
-    rep.add_argument('--namespace', default='drill')
+    rep.add_argument('--params', help='ROS 2 parameter file (default: the package config/twin.yaml)')
+    rep.add_argument('--bag-dir', default='bags', help='where the runs\' bags go (default: bags)')
+    rep.add_argument('--log-dir', default='log/drill_twin', help='where node logs go (default: log/drill_twin)')
+    rep.add_argument('--namespace', default='drill', help='namespace of the twin (default: drill)')
     rep.add_argument('--overwrite', action='store_true', help='replace the bags of earlier paper runs in --bag-dir')
     rep.set_defaults(func=cmd_report)
     rd = sub.add_parser('redrive', help="feed a recorded run's joint_states into a live compensator and controller")
-    rd.add_argument('bag')
+    rd.add_argument('bag', help='a recorded lockstep run (bag directory or .mcap file)')
     rd.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
                     help='change a parameter of friction_compensator or controller (repeatable)')
     rd.add_argument('--name', help='name of the new bag (default: <bag>_redrive)')
-    rd.add_argument('--bag-dir', default='bags')
-    rd.add_argument('--log-dir', default='log/drill_twin')
-    rd.add_argument('--overwrite', action='store_true')
+    rd.add_argument('--bag-dir', default='bags', help='where the new bag goes (default: bags)')
+    rd.add_argument('--log-dir', default='log/drill_twin', help='where node logs go (default: log/drill_twin)')
+    rd.add_argument('--overwrite', action='store_true', help='replace an existing bag of the same name')
     rd.set_defaults(func=cmd_redrive)
     b = sub.add_parser('benchmark', help='measure real-time factors')
     b.add_argument('--quick', action='store_true', help='fewer repeats')
@@ -110,7 +135,18 @@ def build_parser() -> argparse.ArgumentParser:
     so.set_defaults(func=cmd_soak)
     from .study.command import add_parser as add_study
     add_study(sub)
+    for name, verb in sub.choices.items():   # every verb's --help ends with its examples
+        verb.epilog, verb.formatter_class = epilog(name), argparse.RawDescriptionHelpFormatter
     return p
+
+
+def _complete(parser: argparse.ArgumentParser) -> None:
+    """Shell completion when the shell asks (argcomplete); nothing otherwise, or without argcomplete."""
+    try:
+        import argcomplete
+    except ImportError:
+        return
+    argcomplete.autocomplete(parser)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -121,7 +157,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if '--window' in argv[:-1] and argv[argv.index('--window') + 1].startswith('-'):   # argparse: an option
         i = argv.index('--window')
         argv[i:i + 2] = [f'--window={argv[i + 1]}']
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    _complete(parser)
+    args = parser.parse_args(argv)
     try:
         return args.func(args)
     except (ConfigError, BagError, BagExistsError) as exc:   # bad input: one line, exit 2

@@ -38,3 +38,39 @@ def test_report_refuses_to_replace_earlier_bags(tmp_path):
     assert r.returncode == 2
     assert 'paper_open_loop' in r.stderr and 'overwrite' in r.stderr and 'Traceback' not in r.stderr
     assert (bags / 'paper_open_loop' / 'metadata.yaml').read_text() == 'earlier run\n'
+
+
+def _verbs():
+    import argparse
+
+    from drill_twin.cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+@pytest.mark.parametrize('verb', sorted(_verbs()))
+def test_every_verb_shows_an_example_and_every_argument_says_what_it_is(verb):
+    parser = _verbs()[verb]
+    text = parser.format_help()
+    assert f'examples:\n  drill-twin {verb}' in text
+    for action in parser._actions:
+        assert action.help, f'drill-twin {verb}: {action.option_strings or action.dest} has no help text'
+
+
+def test_the_replay_executable_shows_examples_and_explains_its_arguments():
+    r = subprocess.run([str(BIN / 'replay'), '--help'], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0 and 'examples:\n  ros2 run drill_twin replay' in r.stdout
+    assert 'bag directory or .mcap file' in r.stdout
+
+
+@pytest.mark.parametrize('line, expected', [('drill-twin exp', 'export'), ('drill-twin export b --fo', '--format'),
+                                            ('drill-twin study s.yaml --sch', '--scheduler')])
+def test_the_shell_completes_verbs_and_options(tmp_path, line, expected):
+    """What bash asks of argcomplete (COMP_LINE, COMP_POINT) gets the verb or option back."""
+    import os
+    out = tmp_path / 'completions'
+    env = dict(os.environ, _ARGCOMPLETE='1', _ARGCOMPLETE_IFS='\n', COMP_LINE=line, COMP_POINT=str(len(line)),
+               _ARGCOMPLETE_STDOUT_FILENAME=str(out))
+    r = subprocess.run([str(BIN / 'drill-twin')], capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0, r.stderr
+    assert expected in [c.strip() for c in out.read_text().split('\n')], out.read_text()

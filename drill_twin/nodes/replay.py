@@ -62,8 +62,13 @@ def recorded_qos(qos_yaml: str, count: int) -> QoSProfile:
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog='replay', description='publish a bag back on ROS 2')
-    p.add_argument('bag')
+    p = argparse.ArgumentParser(prog='replay', description='publish a bag back on ROS 2',
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=(
+                                    'examples:\n'
+                                    '  ros2 run drill_twin replay bags/paper_pi_compensation --rate 2\n'
+                                    '  ros2 run drill_twin replay bags/run --topics /drill/joint_states --no-clock\n'
+                                    '  ros2 run drill_twin replay bags/run --remap /drill/joint_states:=/old/joint_states'))
+    p.add_argument('bag', help='bag directory or .mcap file')
     speed = p.add_mutually_exclusive_group()
     speed.add_argument('--rate', type=float, default=1.0, help='multiple of the recorded speed (default 1)')
     speed.add_argument('--fast', action='store_true', help='as fast as the subscribers keep up')
