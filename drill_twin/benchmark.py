@@ -72,46 +72,106 @@ def bench_one_process() -> tuple[float, float]:
     return (steps - 1) * records['plant'][TimingParams].dt / loop, scenario.duration_s / total
 
 
-def bench_four_processes(bag_dir: Path | None) -> tuple[float, float]:
-    """(loop real-time factor, real-time factor including start-up); recording when ``bag_dir``."""
+def bench_four_processes(bag_dir: Path | None) -> tuple[float, float, float]:
+    """(loop real-time factor, real-time factor including start-up, start-up s); recording when ``bag_dir``."""
     return _launched(one_process=False, bag_dir=bag_dir)
 
 
-def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float]:
+def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float, float]:
+    """(loop real-time factor, including start-up, start-up: launch to step 1 at the launcher's monitor [s])."""
     from .launcher import run_scenario
     scenario, records = _records()
     with tempfile.TemporaryDirectory() as d:
+        launched = time.monotonic()
         result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir, one_process=one_process)
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
-    return result.real_time_factor, scenario.duration_s / result.wall_s
+    startup = next((t for t, k in result.arrivals if k >= 1), float('nan')) - launched
+    return result.real_time_factor, scenario.duration_s / result.wall_s, startup
 
 
-def bench_reading(bag: Path, repeats: int) -> tuple[float, float, int]:
-    """Seconds to read every twin message of ``bag`` into numbers: drill_twin's reader, then rosbags'
-    (its Reader and CDR deserializer); and the message count."""
-    from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore
+def bench_reading(bag: Path, repeats: int) -> dict[str, tuple[float, int]]:
+    """Seconds to read every twin message of ``bag`` (median of ``repeats``) and the message count:
+    the raw bytes by drill_twin's fastread and by the ``mcap`` reader; into arrays by ``read_recording``;
+    decoded by rosbags' Reader and CDR deserializer (when installed)."""
+    from mcap.reader import make_reader
 
     from .analysis.recording import read_recording
-    store = get_typestore(Stores.ROS2_JAZZY)
-    ours, theirs = [], []
-    count = 0
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        rec = read_recording(bag)
-        ours.append(time.perf_counter() - t0)
-        topics = {s.topic for s in rec.series.values()}
-        t0 = time.perf_counter()
-        count = 0
-        with Reader(bag) as reader:
-            conns = [c for c in reader.connections if c.topic in topics]
-            for conn, _t, raw in reader.messages(conns):
-                msg = store.deserialize_cdr(raw, conn.msgtype)
-                _ = (msg.header.stamp.sec, msg.position, msg.velocity, msg.effort)
-                count += 1
-        theirs.append(time.perf_counter() - t0)
-    return statistics.median(ours), statistics.median(theirs), count
+    from .bag.fastread import iter_messages
+    f = next(bag.glob('*.mcap'))
+    topics = {s.topic for s in read_recording(bag).series.values()}
+
+    def fastread() -> int:
+        return sum(1 for _ in iter_messages(f, topics))
+
+    def mcap_reader() -> int:
+        with open(f, 'rb') as stream:
+            return sum(1 for _ in make_reader(stream, validate_crcs=True).iter_messages(topics=sorted(topics)))
+
+    def recording() -> int:
+        return len(read_recording(bag).joint_states.t)
+
+    ways = {'fastread (bytes)': fastread, 'mcap reader (bytes)': mcap_reader, 'read_recording (arrays)': recording}
+    try:
+        from rosbags.rosbag2 import Reader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        pass
+    else:
+        store = get_typestore(Stores.ROS2_JAZZY)
+
+        def rosbags() -> int:
+            count = 0
+            with Reader(bag) as reader:
+                for conn, _t, raw in reader.messages([c for c in reader.connections if c.topic in topics]):
+                    msg = store.deserialize_cdr(raw, conn.msgtype)
+                    _ = (msg.header.stamp.sec, msg.position, msg.velocity, msg.effort)
+                    count += 1
+            return count
+        ways['rosbags (decoded)'] = rosbags
+    out = {}
+    for name, way in ways.items():
+        walls = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            n = way()
+            walls.append(time.perf_counter() - t0)
+        out[name] = (statistics.median(walls), n)
+    return out
+
+
+def _dds_floor(loop: float, quick: bool) -> None:
+    from .bench_dds import measure, messages_per_step
+    floor = measure(1000 if quick else 3000)
+    dt = _records()[1]['plant'][TimingParams].dt
+    publications, deliveries, hops = messages_per_step(observers=1, recorded=False)
+    hop = floor.hop_s
+    print(f'DDS floor                  ping-pong of joint_states: round trip {2 * hop * 1e6:.0f} us median, '
+          f'{floor.percentile_s(0.99) * 1e6:.0f} us p99')
+    latency_floor = dt / (hops * hop)
+    serial_floor = dt / ((publications + deliveries) * hop / 2)   # a round trip: 2 publications + 2 deliveries
+    cores = os.cpu_count() or 1
+    print(f'  a step: {publications} publications, {deliveries} deliveries, {hops} hop on the critical path; '
+          f'at the floor {latency_floor:.0f}x (one hop a step), {serial_floor:.0f}x (every message one after '
+          f'another), {serial_floor * min(cores, 4):.0f}x (spread over {min(cores, 4)} cores)')
+    print(f'  four processes ({loop:.1f}x) reach {100 * loop / latency_floor:.0f} %, {100 * loop / serial_floor:.0f} % '
+          f'and {100 * loop / (serial_floor * min(cores, 4)):.0f} % of these floors')
+
+
+def _realtime(duration_s: float) -> None:
+    from .bench_realtime import measure
+    scenario, records = _records()
+    with tempfile.TemporaryDirectory() as d:
+        costs = measure(scenario, records, Path(d) / 'realtime', duration_s)
+    p50, p99, worst = costs.jitter_ms
+    print(f'realtime, {duration_s:g} s at 100 Hz   period jitter at a subscriber p50 {p50:.3f} ms, p99 {p99:.3f} ms, '
+          f'max {worst:.3f} ms ({costs.samples} samples)')
+    d50, d99, dmax = costs.delay_ms
+    print(f'  joint_states stamp to receipt (ros2 topic delay) p50 {d50:.3f} ms, p99 {d99:.3f} ms, max {dmax:.3f} ms')
+    for name, cost in costs.nodes.items():
+        held, overruns = costs.held.get(name, (0, 0))
+        print(f'  {name:22s} {cost.cpu_percent:5.1f} % CPU, {cost.rss_mib:5.0f} MiB resident, '
+              f'{held} inputs held, {overruns} overruns')
 
 
 def _free_domain() -> int:
@@ -125,22 +185,24 @@ def main(quick: bool = False) -> int:
     loop, total = bench_one_process()
     print(f'four nodes, one process    {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
           '(composed `twin`, nobody else listening)')
-    loop, total = _launched(one_process=True, bag_dir=None)
+    loop, total, _startup = _launched(one_process=True, bag_dir=None)
     print(f'  ... with a DDS observer  {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
           '(drill-twin run --one-process --no-record: the launcher watches joint_states)')
-    loop, total = bench_four_processes(None)
-    print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
+    loop, total, startup = bench_four_processes(None)
+    print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up; '
+          f'start-up (launch to step 1) {startup:.2f} s')
+    _dds_floor(loop, quick)
     with tempfile.TemporaryDirectory() as d:
         bag = Path(d) / 'bench'
-        loop, total = bench_four_processes(bag)
-        print(f'four processes + recorder  {loop:10.1f}x real time (loop), {total:.1f}x including start-up')
-        try:
-            ours, theirs, n = bench_reading(bag, 3 if quick else 5)
-        except ImportError as exc:   # rosbags comes with the test dependencies only
-            print(f'reading the bag: skipped, {exc.name} is not installed (scripts/setup --dev installs it)')
-        else:
-            print(f'reading the bag ({n} msgs)  drill_twin {ours:.3f} s, rosbags {theirs:.3f} s '
-                  f'({theirs / ours:.1f}x faster)')
+        loop, total, startup = bench_four_processes(bag)
+        print(f'four processes + recorder  {loop:10.1f}x real time (loop), {total:.1f}x including start-up; '
+              f'start-up {startup:.2f} s')
+        reading = bench_reading(bag, 3 if quick else 5)
+        print('reading the bag:           ' + '; '.join(f'{name} {s:.3f} s' for name, (s, _n) in reading.items())
+              + f' ({max(n for _s, n in reading.values())} messages)')
+        if not any(name.startswith('rosbags') for name in reading):
+            print('  (rosbags skipped: not installed; scripts/setup --dev installs it)')
+    _realtime(20.0 if quick else 60.0)
     from .study.bench import main as study_bench
     study_bench()
     return 0

@@ -40,6 +40,7 @@ class RunResult:
     loop_sim_s: float             # simulated time between them
     messages: list[str] = field(default_factory=list)
     arrivals: list[tuple[float, int]] = field(default_factory=list)   # (monotonic time, step) at the monitor
+    stamp_delays_s: list[float] = field(default_factory=list)   # realtime: receive time - header stamp there
 
     @property
     def real_time_factor(self) -> float:
@@ -54,6 +55,19 @@ def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
     cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', f'drill_twin.nodes.{module}'] + \
         ([node] if node in TWIN.names else [])
     return cmd + ['--ros-args', '--params-file', str(params_file), '-r', f'__ns:=/{namespace}']
+
+
+def node_name_of(argv: list[str]) -> str | None:
+    """The node a command line of :func:`node_command` starts (None for any other command)."""
+    known = (*TWIN.names, 'recorder', 'replay')
+    for arg in argv[:2]:   # the executable, or its script after the interpreter (as /proc shows it)
+        if Path(arg).name in known:
+            return Path(arg).name
+    if len(argv) > 2 and argv[1] == '-m' and argv[2].startswith('drill_twin.nodes.'):
+        module = argv[2].rsplit('.', 1)[1]
+        return argv[3] if module == 'twin_runner' and len(argv) > 3 and argv[3] in TWIN.names else \
+            (module if module in known else None)
+    return None
 
 
 def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path, *,
@@ -82,7 +96,8 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
         commands.append(('recorder', node_command('recorder', params_file, namespace)))
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     last_step = timing.steps
-    monitor = Monitor(namespace, timing.period_ns, last_step if last_step > 0 else 2**62)
+    monitor = Monitor(namespace, timing.period_ns, last_step if last_step > 0 else 2**62,
+                      lockstep=timing.clock_mode == 'lockstep')
     t0 = time.monotonic()
     last_report = [0.0]
 
@@ -127,4 +142,4 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
     summary = summarize(samples[:, 0] * timing.dt, samples[:, 4], samples[:, 3]) if len(samples) else None
     sim = (samples[-1, 0] * timing.dt) if len(samples) else 0.0
     return RunResult(code, samples, summary, wall, sim, loop_wall, loop_steps * timing.dt, messages,
-                     monitor.arrivals)
+                     monitor.arrivals, monitor.delays_s)

@@ -11,9 +11,10 @@ from .core.wiring import TWIN
 
 
 class Monitor:
-    """An rclpy node in this process that collects joint_states."""
+    """An rclpy node in this process that collects joint_states: lockstep steps 0..last_step; realtime
+    any step of the ROS-time grid, counted from the first one it saw."""
 
-    def __init__(self, namespace: str, period_ns: int, last_step: int) -> None:
+    def __init__(self, namespace: str, period_ns: int, last_step: int, lockstep: bool = True) -> None:
         import rclpy
         from sensor_msgs.msg import JointState
 
@@ -31,14 +32,25 @@ class Monitor:
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node('launcher_monitor', namespace=namespace, context=self.context)
         self.rows: dict[int, tuple[float, ...]] = {}
-        self.arrivals: list[tuple[float, int]] = []   # (monotonic receive time, step)
+        self.arrivals: list[tuple[float, int]] = []   # (monotonic receive time, step since the origin)
         self.newest = -1
+        self.origin: int | None = 0 if lockstep else None   # realtime: the first step seen (ROS time / period)
+        self.delays_s: list[float] = []   # realtime: receive time - header stamp, per sample
+
+        def wanted(k: int) -> bool:   # the first sample of a step wins
+            k -= self.origin if self.origin is not None else k
+            return 0 <= k <= last_step and k not in self.rows
 
         def on_joint_states(data: bytes) -> None:
-            admitted = door.admit(data, lambda k: 0 <= k <= last_step and k not in self.rows)   # first sample wins
+            admitted = door.admit(data, wanted)
             if admitted is None:
                 return
             k, values = admitted
+            if not lockstep:   # what `ros2 topic delay` reads: receive time less the stamp (ROS time)
+                self.delays_s.append((time.time_ns() - k * period_ns) * 1e-9)
+            if self.origin is None:
+                self.origin = k
+            k -= self.origin
             self.rows[k] = (k, *values)
             self.arrivals.append((time.monotonic(), k))
             self.newest = max(self.newest, k)

@@ -77,6 +77,15 @@ def test_the_wiring_connects_and_derives_the_new_topic_and_peers():
     assert 'omega1_filtered' in WIRING.signals
 
 
+def test_realtime_phases_put_every_device_after_its_inputs_publishers():
+    # the twin: plant -> friction_compensator -> controller -> top_drive -> plant, a quarter period apart
+    assert {n: TWIN.realtime_phase(n) for n in TWIN.names} == {
+        'plant': 0.0, 'friction_compensator': 0.25, 'controller': 0.5, 'top_drive': 0.75}
+    # the new device reads the plant only, and the controller now reads it too: fifths of the period
+    assert {n: WIRING.realtime_phase(n) for n in WIRING.names} == {
+        'plant': 0.0, 'friction_compensator': 0.2, 'bit_speed_filter': 0.2, 'controller': 0.4, 'top_drive': 0.6}
+
+
 def test_monolithic_loop_runs_the_new_device():
     run = run_monolithic(records(WIRING), wiring=WIRING)
     plain = run_monolithic(records(TWIN))

@@ -21,14 +21,15 @@ QOS = [qos_profile('keep_last', 2000, 'reliable', 'transient_local')]
 TAU, N = 2.0, 6001          # 100 Hz, 0..60 s; step to 10 rad/s at t = 0
 
 
-def step_bag(bag_dir: Path) -> Path:
-    """Bit: 10 (1 - exp(-t/tau)), settles at tau ln 20; table: 11 (1 - exp(-t/tau)), never within 5 % of 10."""
+def step_bag(bag_dir: Path, origin_ns: int = 0) -> Path:
+    """Bit: 10 (1 - exp(-t/tau)), settles at tau ln 20; table: 11 (1 - exp(-t/tau)), never within 5 % of 10.
+    Stamped with simulation time (k / 100 s), or from ``origin_ns`` on (ROS time, as a realtime run)."""
     w = BagWriter(bag_dir)
     js = w.add_topic('/drill/joint_states', 'sensor_msgs/msg/JointState', QOS)
     cmd = w.add_topic('/drill/torque_command', 'sensor_msgs/msg/JointState', QOS)
     for k in range(N):
         t = k / 100.0
-        sec, nsec = divmod(k * 10_000_000, 1_000_000_000)
+        sec, nsec = divmod(origin_ns + k * 10_000_000, 1_000_000_000)
         bit, table = 10.0 * (1 - math.exp(-t / TAU)), 11.0 * (1 - math.exp(-t / TAU))
         w.write(js, JOINT_STATES.encode(sec, nsec, [table * t, bit * t, table, bit, 3000.0, 500.0]), k * 10_000_000, 1)
         w.write(cmd, TORQUE_COMMAND.encode(sec, nsec, [10.0 if k else 0.0, 3000.0]), k * 10_000_000, 1)
@@ -53,6 +54,19 @@ def test_settling_to_the_setpoint_and_not_settled(tmp_path):
     assert '5 % settling not settled' in table
     bit = next(line for line in r.stdout.splitlines() if 'bit   Omega1' in line)
     assert '5 % settling 5.991 s' in bit                                # 2 ln 20 = 5.9915
+
+
+def test_a_run_stamped_with_ros_time_counts_from_its_first_sample(tmp_path):
+    """A realtime bag (stamps: ROS time of 2026-12-15) analyses and exports as the same run stamped from 0."""
+    origin = 1_797_310_000 * 10**9 + 120_000_000   # on the 10 ms grid
+    for name, at in (('sim', 0), ('ros', origin)):
+        r = analyze(step_bag(tmp_path / name, at), tmp_path / f'out_{name}')
+        assert r.returncode == 0, r.stderr
+    sim, ros = (json.loads((tmp_path / f'out_{n}' / 'metrics.json').read_text()) for n in ('sim', 'ros'))
+    assert ros['bit_speed'] == sim['bit_speed'] and ros['table_speed'] == sim['table_speed']
+    from drill_twin import load
+    t = load(tmp_path / 'ros')['t_s'].to_numpy()
+    assert t[0] == 0.0 and t[-1] == pytest.approx(60.0, abs=1e-6)
 
 
 @pytest.mark.parametrize('window, problem', [

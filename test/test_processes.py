@@ -5,9 +5,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -65,16 +63,28 @@ def test_realtime_run_keeps_its_rate(tmp_path, ros_domain):
     assert abs(rate - 100.0) <= 2.0, f'realtime rate {rate:.2f} Hz'
     # the recorder of a realtime run is ended by SIGINT: its bag is finished and complete
     from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    steps: dict[str, set[int]] = {}
     with Reader(bag) as reader:
-        counts = {c.topic: c.msgcount for c in reader.connections}
+        for conn, _t, raw in reader.messages([c for c in reader.connections if c.msgtype.endswith('JointState')]):
+            stamp = store.deserialize_cdr(raw, conn.msgtype).header.stamp
+            steps.setdefault(conn.topic, set()).add((stamp.sec * 10**9 + stamp.nanosec) // 10_000_000)
         assert sum(1 for _ in reader.messages()) == reader.message_count
-    # realtime keeps 1 s of history for a lagging subscriber: whatever a loaded recorder lost is named
+    # stamps are ROS time on the 10 ms grid: this run's, not 1970's
+    origin = min(steps['/drill/joint_states'])
+    assert abs(origin / 100.0 - time.time()) < 120.0
+    # every step of the run (plant: origin..origin+500; the others: origin+1.., computed from the plant's) is in
+    # the bag or named missing (realtime keeps 1 s of history for a lagging subscriber; a node may start late)
     import yaml
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     missing = yaml.safe_load(meta['custom_data']['drill_twin.missing_steps']) or {}
-    for topic in ('joint_states', 'torque_command', 'friction_estimate', 'top_drive/state'):
+    for topic in ('joint_states', 'measurements', 'torque_command', 'friction_estimate', 'top_drive/state'):
         name = f'/drill/{topic}'
-        assert counts[name] + missing.get(name, 0) >= 501 and counts[name] >= 400, (counts, missing)
+        first = origin if topic in ('joint_states', 'measurements') else origin + 1
+        in_run = {k for k in steps[name] if first <= k <= origin + 500}
+        assert len(in_run) + missing.get(name, 0) == origin + 501 - first and len(in_run) >= 400, \
+            (name, len(in_run), missing)
 
 
 def _start(cmd: list[str], **kw) -> subprocess.Popen:
@@ -98,19 +108,19 @@ def _wait_for_line(proc: subprocess.Popen, needle: str, timeout: float = 60.0) -
     raise AssertionError(f'{needle!r} not seen; output so far:\n{"".join(lines)}')
 
 
-def _wait_until_running(proc: subprocess.Popen) -> None:
-    """Until the launcher reports simulated time past 0 (the loop is running)."""
+def _wait_until_running(proc: subprocess.Popen, past_s: float = 0.0) -> None:
+    """Until the launcher reports simulated time past ``past_s`` (the loop is running)."""
     while True:
         lines = _wait_for_line(proc, '%),')
-        if any('t =' in ln and ' 0.00 /' not in ln for ln in lines):
+        if any(float(ln.split('t =')[1].split('/')[0]) > past_s for ln in lines if 't =' in ln):
             return
 
 
-def _launch_running(path: Path, logs: Path) -> subprocess.Popen:
-    """`drill-twin run` of a scenario file, returned once its loop is running."""
+def _launch_running(path: Path, logs: Path, past_s: float = 0.0) -> subprocess.Popen:
+    """`drill-twin run` of a scenario file, returned once its loop is past ``past_s`` simulated."""
     proc = _start(DRILL_TWIN + ['run', str(path), '--log-dir', str(logs), '--no-record'])
     try:
-        _wait_until_running(proc)
+        _wait_until_running(proc, past_s)
     except BaseException:
         proc.kill()
         raise
@@ -171,10 +181,11 @@ def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_doma
         while (len(got) < 300 or got[-1].velocity[1] <= 0.0) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.1)
         assert len(got) >= 300, f'{len(got)} joint_states from four nodes started by hand'
-        stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got[-100:]])
-        steps = np.diff(stamps) / 0.01   # 100 Hz samples of simulation time, on its 10 ms grid; a loaded
-        np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)   # probe may miss one (keep-last 100)
-        assert np.all(np.round(steps) >= 1) and np.mean(np.round(steps) == 1) >= 0.9, steps
+        stamps_ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got[-100:]]
+        assert all(s % 10_000_000 == 0 for s in stamps_ns)   # ROS time on the 10 ms grid of 100 Hz
+        assert abs(stamps_ns[-1] * 1e-9 - time.time()) < 1.0, stamps_ns[-1]   # now, not 1970
+        steps = np.diff(stamps_ns) // 10_000_000   # a loaded probe may miss one (keep-last 100)
+        assert np.all(steps >= 1) and np.mean(steps == 1) >= 0.9, steps
         assert got[-1].velocity[1] > 0.0                               # the controller spins the bit up
         executor.shutdown()
         node.destroy_node()
@@ -196,7 +207,9 @@ def test_four_nodes_started_by_hand_make_a_live_twin_and_stop_on_sigint(ros_doma
 def test_killed_peer_times_out_and_fails_the_run(tmp_path, ros_domain):
     path = scenario_file(tmp_path, '  duration_s: 3600.0\n  clock_mode: lockstep\n  step_timeout_s: 1.0\n', 'kill')
     logs = tmp_path / 'logs'
-    proc = _launch_running(path, logs)
+    # past step 3 at the monitor, every node is past step 1, whose wait is startup_timeout_s (10 s), not 1 s:
+    # killed at step 1 (CI), the top drive still waited under the start-up limit when the run was stopped
+    proc = _launch_running(path, logs, past_s=0.03)
     victims = [p for p in _node_pids(str(logs / 'kill'))
                if any(a.endswith('/controller') for a in Path(f'/proc/{p}/cmdline').read_text().split('\0')[:2])]
     assert len(victims) == 1

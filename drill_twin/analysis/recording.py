@@ -13,12 +13,13 @@ from ..wire import WireError, decode_joint_state
 
 # topic-name suffix -> the wiring topic (its signals are the series' columns after t)
 SERIES: dict[str, Topic] = wiring_series()
+WALL_CLOCK_FROM_S = 946_684_800   # 2000-01-01: a later stamp is ROS (wall) time, an earlier one simulation time
 
 
 @dataclass
 class Series:
     topic: str
-    t: np.ndarray                          # sample (header) time [s]
+    t: np.ndarray                          # run time [s]: the header stamp (realtime: less the origin)
     columns: dict[str, np.ndarray] = field(default_factory=dict)
 
 
@@ -28,6 +29,7 @@ class Recording:
 
     path: Path
     series: dict[str, Series]
+    origin_ns: int = 0   # realtime: the stamp of the first joint_states sample (ROS time), which t counts from
 
     @property
     def name(self) -> str:
@@ -90,6 +92,10 @@ def read_recording(path: str | Path) -> Recording:
                 raise BagError(f'{bag.path}: a message on {topic} does not decode: {exc}') from None
             decoders[topic] = older   # a bag from before the topic carried all of today's signals
             rows[topic].append(older(data))
+    if not rows[js.name]:
+        raise BagError(f'{bag.path}: {js.name} holds no messages')
+    first = min(rows[js.name], key=lambda r: (r[0], r[1]))
+    origin_sec, origin_nsec = (int(first[0]), int(first[1])) if first[0] >= WALL_CLOCK_FROM_S else (0, 0)
     series = {}
     for topic, spec in wanted.items():
         names = decoders[topic].signals
@@ -97,7 +103,6 @@ def read_recording(path: str | Path) -> Recording:
         order = np.argsort(arr[:, 0] * 1e9 + arr[:, 1], kind='stable')
         arr = arr[order]
         suffix = next(s for s in SERIES if topic.endswith(s))
-        series[suffix] = Series(topic, arr[:, 0] + arr[:, 1] * 1e-9, {n: arr[:, 2 + i] for i, n in enumerate(names)})
-    if not len(series['/joint_states'].t):
-        raise BagError(f'{bag.path}: {js.name} holds no messages')
-    return Recording(Path(path), series)
+        t = (arr[:, 0] - origin_sec) + (arr[:, 1] - origin_nsec) * 1e-9
+        series[suffix] = Series(topic, t, {n: arr[:, 2 + i] for i, n in enumerate(names)})
+    return Recording(Path(path), series, origin_sec * 1_000_000_000 + origin_nsec)

@@ -112,6 +112,20 @@ class Wiring:
                 out.append(t)
         return tuple(out)
 
+    def realtime_phase(self, name: str) -> float:
+        """Where in the period device ``name`` ticks in realtime, as a fraction: the clock source at 0,
+        every other device after all its inputs' publishers (its longest chain of inputs from the clock
+        source, over the number of devices), so a sample published at one tick is in before the next
+        device's tick."""
+        depth: dict[str, int] = {self.clock_source: 0}
+
+        def of(n: str, seen: tuple[str, ...]) -> int:
+            if n not in depth:
+                feeders = {self.carrier(s).publisher for s in self.sources(n)} - set(seen) - {n}
+                depth[n] = 1 + max((of(f, seen + (n,)) for f in feeders), default=0)
+            return depth[n]
+        return of(name, ()) / len(self.names)
+
     @property
     def signals(self) -> tuple[str, ...]:
         """Every device output, in table order: the columns of a monolithic trajectory."""

@@ -35,6 +35,7 @@ class DeviceNode(TwinNode):
     def __init__(self, name: str, wiring: Wiring = TWIN, **kwargs: Any) -> None:
         device = wiring.devices[name]
         self.is_clock_source = name == wiring.clock_source
+        self.phase = wiring.realtime_phase(name)   # realtime: where in the period it ticks
         super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())), **kwargs)
         self.device = device
         self.state = device.instance(self.binding.records, self.timing.dt)
@@ -121,7 +122,8 @@ class DeviceNode(TwinNode):
             y = self.state.y
         else:
             try:
-                y = self.state.step((step - 1) * self.period_ns * 1e-9, self.device_inputs(inputs))
+                t = (step - 1 - self.origin_step) * self.period_ns * 1e-9   # run time of the inputs' step
+                y = self.state.step(t, self.device_inputs(inputs))
             except NonFiniteStateError as exc:
                 raise NodeExit(EXIT_ERROR, f'step {step}: {exc}; stopping the run') from None
         values = y.tolist()

@@ -1,9 +1,13 @@
-"""Realtime stepping of a twin node: start-up waits, absolute wall-clock deadlines, held inputs.
+"""Realtime stepping of a twin node: start-up waits, deadlines on the ROS-time grid, held inputs.
 
-Each node ticks on absolute monotonic deadlines at ``rate_hz``; a lag up to MAX_CATCH_UP_S is caught
-up tick by tick (the mean rate stays ``rate_hz``), a longer one re-anchors the clock and counts an
-overrun. A tick uses the newest sample of every input; an input that brought none since the last
-tick is held and counted (``~/input_misses`` and a throttled warning).
+Every node ticks on one grid of ROS time: step K is due at K / rate_hz s since 1970, and each device
+ticks at its phase of the period (from the wiring: the clock source at 0, every other device after
+its inputs' publishers), so on one machine a sample is in before its subscriber's tick. The clock
+source publishes step K at its deadline, stamped so; a follower publishes the clock source's newest
+step + 1 (due at the next grid point). A lag up to MAX_CATCH_UP_S is caught up tick by tick (the mean
+rate stays ``rate_hz``); a longer one re-anchors on the grid and counts an overrun. A tick uses the
+newest sample of every input; an input that brought none since the last tick is held and counted
+(``~/input_misses`` and a throttled warning); one never heard is not, during ``startup_timeout_s``.
 """
 from __future__ import annotations
 
@@ -31,7 +35,9 @@ class RealtimeStepping:
             spin_once(0.05)
 
     def has_all_first_samples(self) -> bool:
-        return all(p.newest is not None for p in self.inputs)
+        """Start-up: a follower waits for a sample on every input; the clock source starts at once
+        (everyone's time base; it keeps its initial output until it has heard every input)."""
+        return self.is_clock_source or all(p.newest is not None for p in self.inputs)
 
     def missing_first_samples(self) -> str:
         missing = [p.topic for p in self.inputs if p.newest is None]
@@ -45,26 +51,47 @@ class RealtimeStepping:
         if now >= due:
             if now - due > MAX_CATCH_UP_S:   # far behind: re-anchor rather than burst
                 self.overruns += 1
-                self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; restarting the clock',
-                                          throttle_duration_sec=5.0)
-                self._t0, self._ticks = now - period, 0
+                self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; '
+                                          'restarting the clock on the grid (steps skipped)', throttle_duration_sec=5.0)
+                self._anchor(now)
+                self._ticks -= 1   # the grid point just passed runs now
             self._ticks += 1   # a short lag is caught up tick by tick, so the mean rate stays rate_hz
-            self._realtime_tick()
+            if self.is_clock_source or self.clock_input is None:
+                self.step = self._grid_step + self._ticks + (0 if self.is_clock_source else 1)
+            self._realtime_tick(catching_up=now - due > period / 2)
             due = self._t0 + (self._ticks + 1) * period
         return max(0.0, due - time.monotonic())
 
     def restart_clock(self) -> None:
-        self._t0 = time.monotonic()
-        self._ticks = 0
+        """Start ticking on the grid at this node's phase (from the wiring)."""
+        self._anchor(time.monotonic())
+        if self.origin_step is None and self.clock_input is None:
+            self.origin_step = self._grid_step   # no clock source among its inputs: its run time is its own
+        self._started = time.monotonic()
         for p in self.inputs:
             p.used_step = p.newest_step
 
-    def _realtime_tick(self) -> None:
+    def _anchor(self, now: float) -> None:
+        """Tick j falls at ROS time (grid step + j + phase) / rate_hz, held as monotonic time."""
+        period = self.period_ns
+        offset = int(round(self.phase * period))
+        wall = time.time_ns() - offset
+        self._grid_step = wall // period   # the grid point whose tick passed last
+        self._t0 = now - (wall - self._grid_step * period) * 1e-9
+        self._ticks = 0
+
+    def _realtime_tick(self, catching_up: bool = False) -> None:
+        """One step with the newest inputs. ``catching_up``: a tick run late, in a burst after this
+        process stalled; its peers stalled too, likely, so an input without a fresh sample is not
+        counted as held or stale then."""
         if self.finished or self.error is not None:
             return
         dead_after = self.timing.dead_after_steps
         changed = False
+        starting = time.monotonic() - self._started < self.timing.startup_timeout_s
         for p in self.inputs:
+            if (p.newest is None and starting) or (catching_up and p.newest_step <= p.used_step):
+                continue   # not heard yet (a peer still starting), or no chance to be: neither held nor stale
             if p.newest_step <= p.used_step:
                 p.misses += 1
                 p.stale += 1

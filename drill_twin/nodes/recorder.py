@@ -20,6 +20,7 @@ from rclpy.parameter_client import AsyncParameterClient
 
 from ..bag.writer import MISSING_KEY, PARAMETERS_KEY, BagExistsError, BagWriter
 from ..core.config import NODES
+from ..core.wiring import TWIN
 from ..core.params import ParameterError, TimingParams, param
 from ..interface.topics import CLOCK, CLOCK_TYPE, recorded_topics
 from ..wire import JointStateLayout
@@ -31,6 +32,7 @@ from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run, take_u
 TOPICS: dict[str, tuple[str, bool]] = recorded_topics()
 PARAMETER_RETRY_S = 3.0   # a parameter request unanswered this long is sent again
 GATE_TOPIC = 'joint_states'   # subscribed last: the plant starts once it has this subscriber
+CLOCK_SOURCE_TOPICS = {t.name for t in TWIN.published_by(TWIN.clock_source)}   # realtime: the origin's own
 
 
 @dataclass(frozen=True)
@@ -138,11 +140,12 @@ class RecorderNode(Node):
         self.writer.write(channel, bytes(data), log_time, received)
 
     def expected(self, stamp_ns: int) -> bool:
-        """Is ``stamp_ns`` one of the run's step stamps (k * period exactly, 0 <= k <= N)?"""
+        """Is ``stamp_ns`` one of the run's step stamps (k * period exactly; lockstep 0 <= k <= N,
+        realtime any step of the ROS-time grid)?"""
         period = self.timing.period_ns
         if stamp_ns < 0 or stamp_ns % period:
             return False
-        return self.timing.duration_s <= 0 or stamp_ns // period <= self.timing.steps
+        return not self.lockstep or self.timing.duration_s <= 0 or stamp_ns // period <= self.timing.steps
 
     # --- completion and parameters
 
@@ -194,16 +197,23 @@ class RecorderNode(Node):
             self.snapshot_written = True
 
     def missing_steps(self) -> dict[str, int]:
-        """Steps 0..N that a stepped topic of complete_topics never delivered, per topic (only those
-        with any). N: the run's last step; in a run without a duration, the topic's own newest step.
-        The clock counts only in lockstep (realtime has none)."""
+        """Steps that a stepped topic of complete_topics never delivered, per topic (only those with
+        any). Lockstep: of steps 0..N (N: the run's last step; without a duration, the topic's newest).
+        Realtime (no clock): of the run's steps on the ROS-time grid, from the first joint_states sample
+        (the plant's first step, the origin; a follower's first is origin + 1, and its initial output,
+        published before it heard the plant, is not counted) to origin + N (without a duration, the
+        topic's newest)."""
         out = {}
+        origin = min(self.steps_seen.get(self.resolve_topic_name(GATE_TOPIC), ()), default=None)
         for rel, topic in zip(self._complete_on, self._stepped):
-            if rel == CLOCK and not self.lockstep:
-                continue
-            seen = self.steps_seen.get(topic, ())
-            last = self.timing.steps if self.timing.duration_s > 0 else max(seen, default=-1)
-            out[topic] = last + 1 - len(seen)
+            seen = self.steps_seen.get(topic, set())
+            if self.lockstep:
+                last = self.timing.steps if self.timing.duration_s > 0 else max(seen, default=-1)
+                out[topic] = last + 1 - len(seen)
+            elif rel != CLOCK and origin is not None:
+                first = origin + (0 if rel in CLOCK_SOURCE_TOPICS else 1)
+                last = origin + self.timing.steps if self.timing.duration_s > 0 else max(seen, default=first - 1)
+                out[topic] = last + 1 - first - sum(1 for k in seen if first <= k <= last)
         return {t: n for t, n in out.items() if n > 0}
 
     def close(self) -> None:

@@ -9,7 +9,9 @@ turns the result back into messages. The stepping rule is the core's schedule
   the node with an error naming the missing topics.
 - realtime: a wall-clock timer at ``rate_hz`` runs a step with the newest inputs; an input that
   has not brought a new sample since the last step is held and counted as a miss
-  (``~/input_misses``, std_msgs/UInt64, and a throttled warning).
+  (``~/input_misses``, std_msgs/UInt64, and a throttled warning). Steps are counted on the ROS-time
+  grid (step K is due at K / rate_hz s since 1970, its samples stamped so); a node's run time counts
+  from the clock source's first sample it heard (``origin_step``).
 """
 from __future__ import annotations
 
@@ -71,7 +73,8 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         self.period_ns = self.timing.period_ns
         self.lockstep = self.timing.clock_mode == 'lockstep'
         self.qos = qos.twin(self.lockstep)
-        self.last_step = self.timing.steps if self.timing.duration_s > 0 else None
+        self.steps = self.timing.steps if self.timing.duration_s > 0 else None   # the run's length
+        self.origin_step: int | None = 0 if self.lockstep else None   # realtime: set by the first sample
         self.inputs: list[Input] = []
         self.clock_input: Input | None = None   # realtime: whose sample time output stamps follow
         self.publishers_: list[Any] = []   # every stepped output (and the lockstep clock): awaited at the end
@@ -79,6 +82,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         self.last_progress = time.monotonic()
         self.finished = False
         self.first_step_wall = time.monotonic()
+        self._timed = False
         self.error: NodeExit | None = None
         self._misses_pub = None
         self._reported_misses = -1
@@ -98,6 +102,8 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         step_ok = self._lockstep_step_ok(port) if self.lockstep else self._realtime_step_ok(port)
 
         def on_sample(k: int, values: tuple) -> None:
+            if self.origin_step is None and port is self.clock_input:
+                self.origin_step = k   # realtime: run time counts from the clock source's first sample heard
             port.newest = values
             if k > port.newest_step:
                 port.newest_step = k
@@ -127,8 +133,8 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         window = max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
 
         def ok(k: int) -> bool:
-            if port is self.clock_input and port.newest is None:
-                return True   # the first sample of the clock source sets this node's time base
+            if port.newest is None:
+                return True   # a first sample: the clock source's sets this node's time base; a peer may have started earlier
             return abs(k - (self.step - 1)) <= window
         return ok
 
@@ -196,10 +202,20 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     def _publish_initial(self) -> None:
         for check in self._outside:
             check.refresh()
-        self.publish_step(0, None)
-        self.step = 1
+        first = 0 if self.lockstep else time.time_ns() // self.period_ns   # realtime: ROS time on the grid
+        if self.is_clock_source:
+            self.origin_step = first
+        self.publish_step(first, None)
+        self.step = first + 1
 
     shared_gate: Callable[[], bool] | None = None   # composed: every node waits for the plant's gate
+    is_clock_source = False   # its samples set everyone's time base
+    phase = 0.0               # realtime: where in the period this node ticks (a fraction)
+
+    @property
+    def last_step(self) -> int | None:
+        """The run's last step; None without a duration or before the run's origin is known."""
+        return None if self.steps is None or self.origin_step is None else self.origin_step + self.steps
 
     def start_gate_open(self) -> bool:
         """May step 0 be published? Every output needs its twin subscribers plus ``observers``
@@ -225,16 +241,16 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
             return
         self.step += 1
         self.last_progress = time.monotonic()
-        if self.step == 2:
-            self.first_step_wall = self.last_progress
+        if not self._timed and self.origin_step is not None and self.step >= self.origin_step + 2:
+            self.first_step_wall, self._timed = self.last_progress, True   # step 1 ran: the loop's timing starts
         if self.last_step is not None and self.step > self.last_step:
             self.finished = True
             self.diagnostics.publish()   # the run's final input health
             loop = self.last_progress - self.first_step_wall
             misses = sum(p.misses for p in self.inputs)
             self.get_logger().info(
-                f'finished {self.last_step} steps; steps 1..{self.last_step} took {loop:.3f} s wall '
-                f'({(self.last_step - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)'
+                f'finished {self.steps} steps; steps 1..{self.steps} took {loop:.3f} s wall '
+                f'({(self.steps - 1) * self.timing.dt / loop if loop > 0 else float("inf"):.1f}x real time)'
                 + ('' if self.lockstep else f'; {misses} inputs held, {self.overruns} overruns'))
 
     def unacknowledged_topics(self, timeout_s: float) -> list[str]:
