@@ -8,6 +8,7 @@ from typing import Any
 import yaml
 
 from .bag.reader import BagError
+from .bag.snapshot import parameter_snapshot
 from .bag.writer import prepare_bag_dir_check
 from .core.config import ros_parameter_file, with_timing
 from .core.params import TimingParams
@@ -29,7 +30,7 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     js = recorded.find('/joint_states')
     if js is None:
         raise BagError(f'{bag}: no */joint_states to re-drive with')
-    snapshot = _parameter_snapshot(bag)
+    snapshot = parameter_snapshot(bag)
     records = {}
     nodes = redriven_devices()
     prefix = js.name.rsplit('/', 1)[0]
@@ -78,17 +79,3 @@ def redriven_devices() -> tuple[str, ...]:
     feeds_source = {t.publisher for t in TWIN.subscribed_by(source)}
     fed = {n for t in TWIN.published_by(source) for n in TWIN.subscribers(t)}
     return tuple(n for n in TWIN.names if n in fed and n not in feeds_source and n != source)
-
-
-def _parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
-    meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
-    try:
-        info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
-        text = (info.get('custom_data') or {}).get('drill_twin.parameters', '')
-        snapshot = {n: v.get('ros__parameters', {}) for n, v in (yaml.safe_load(text) or {}).items()}
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
-        raise BagError(f'{meta}: no readable parameter snapshot ({type(exc).__name__})') from None
-    if not snapshot:   # re-driving with default parameters would silently answer another question
-        raise BagError(f"{meta}: no parameter snapshot (custom_data 'drill_twin.parameters'); a bag recorded by "
-                       'drill_twin holds one, and `drill-twin repair` restores it from the MCAP file')
-    return snapshot

@@ -200,6 +200,41 @@ def test_compare_overlays_speeds_and_torques_and_tabulates_with_units(tmp_path):
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in (tmp_path / 'cmp').iterdir())
     assert names == ['compare.json', 'compare.md', 'compare_bit_speed.png', 'compare_table_speed.png',
-                     'compare_table_torque.png', 'compare_torque_on_bit.png']
+                     'compare_table_torque.png', 'compare_torque_on_bit.png', 'compare_twist.png']
     header = (tmp_path / 'cmp' / 'compare.md').read_text().splitlines()[0]
     assert '[rad/s]' in header and '[N m]' in header and '[s]' in header
+
+
+def test_the_plot_title_names_the_controller_and_its_parameters():
+    from drill_twin.analysis.plots import caption
+    snapshot = {'/drill/controller': {'mode': 'pi', 'kp': 2.0, 'ki': 9.0, 'friction_compensation': True,
+                                      'setpoint_values': [0.0, 10.0], 'clock_mode': 'lockstep', 'rate_hz': 100.0},
+                '/drill/friction_compensator': {'mode': 'observer'},
+                '/drill/plant': {'t_d': 3000.0, 'sigma_omega2': 0.05, 'sigma_t2': 50.0}}
+    assert caption(snapshot) == ('controller pi kp 2, ki 9, compensation observer · Ω_ref 0 → 10 rad/s · '
+                                 'rock T_d 3000 N m · noise 0.05 rad/s, 50 N m · lockstep 100 Hz')
+    lqr = {'/rig2/controller': {'mode': 'lqr', 'kp': 2.0, 'setpoint_values': [5.0], 'clock_mode': 'realtime',
+                                'rate_hz': 100.0}}
+    assert caption(lqr) == 'controller lqr · Ω_ref 5 rad/s · realtime 100 Hz'
+    assert caption(None) == ''
+
+
+def test_the_run_figure_shades_the_window_and_gives_t_lob_its_own_scale(tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    from drill_twin.analysis import plots
+    from drill_twin.analysis.recording import read_recording
+    figures = []
+    monkeypatch.setattr(plots, 'save', lambda fig, out: figures.append(fig) or out)
+    plots.plot_run(read_recording(step_bag(tmp_path / 'step')), tmp_path / 'x.png', (40.0, 60.0), 'controller pi')
+    fig = figures[0]
+    assert fig._suptitle.get_text() == 'step\ncontroller pi'
+    speed, torque, twist, right = fig.axes   # the twin axis last
+    assert right.get_ylabel() == 'torque on bit [N m]' and [ln.get_label() for ln in right.lines] == [
+        'torque on bit T_lob (right)']
+    for ax in (speed, torque, twist):
+        spans = [p for p in ax.patches if p.get_label() == '_window']
+        assert len(spans) == 1 and spans[0].get_x() == 40.0 and spans[0].get_width() == 20.0
+        legend = ax.get_legend()
+        assert legend is not None and legend.get_bbox_to_anchor().x0 > ax.get_window_extent().x1   # right of the plot
+    plt.close(fig)

@@ -12,7 +12,7 @@ from ..core.config import ConfigError
 from .fmt import num, pct, span
 from .metrics import run_metrics
 from .phase_plots import plot_phase
-from .plots import plot_run, plot_signal
+from .plots import caption, plot_run, plot_signal
 from .recording import Recording, read_recording
 
 
@@ -99,19 +99,21 @@ def analyze(bag: Path, out_dir: Path, window=None) -> tuple[dict, list[Path]]:
     m = metrics_of(rec, window)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'metrics.json').write_text(json.dumps(_clean(m), indent=2) + '\n')
-    return m, [plot_run(rec, out_dir / f'{rec.name}.png'),
-               plot_phase(rec, out_dir / f'{rec.name}_phase.png', _plant_parameters(bag), tuple(m['window_s']))]
+    snapshot = _snapshot(bag)
+    plant = next((v for k, v in snapshot.items() if k.endswith('/plant')), None) if snapshot else None
+    window, about = tuple(m['window_s']), caption(snapshot)
+    return m, [plot_run(rec, out_dir / f'{rec.name}.png', window, about),
+               plot_phase(rec, out_dir / f'{rec.name}_phase.png', plant, window, about)]
 
 
-def _plant_parameters(bag: Path) -> dict | None:
-    """The plant's parameters from the bag's snapshot, or None (a bag without one still gets its figures)."""
+def _snapshot(bag: Path) -> dict | None:
+    """The nodes' parameters from the bag's snapshot, or None (a bag without one still gets its figures)."""
     from ..bag.reader import BagError
-    from ..redrive import _parameter_snapshot
+    from ..bag.snapshot import parameter_snapshot
     try:
-        snapshot = _parameter_snapshot(Path(bag))
+        return parameter_snapshot(Path(bag))
     except BagError:
         return None
-    return next((v for k, v in snapshot.items() if k.endswith('/plant')), None)
 
 
 def compare(bags: Sequence[Path], out_dir: Path, window=None) -> tuple[list[dict], list[Path]]:
@@ -124,6 +126,8 @@ def compare(bags: Sequence[Path], out_dir: Path, window=None) -> tuple[list[dict
             plot_signal(recs, 't2_applied', out_dir / 'compare_table_torque.png', 'Table torque T2', 'T2 [N m]',
                         reference=False),
             plot_signal(recs, 't_lob', out_dir / 'compare_torque_on_bit.png', 'Torque on bit T_lob', 'T_lob [N m]',
+                        reference=False),
+            plot_signal(recs, 'twist', out_dir / 'compare_twist.png', 'Drillstring twist φ2 − φ1', 'twist [rad]',
                         reference=False)]
     return ms, pngs
 

@@ -13,11 +13,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..core.friction import t_lob  # noqa: E402
+from .plots import TIME_LABEL, save  # noqa: E402
 from .recording import Recording  # noqa: E402
 
 
 def plot_phase(rec: Recording, out: Path, plant: dict[str, Any] | None = None,
-               window: tuple[float, float] | None = None) -> Path:
+               window: tuple[float, float] | None = None, about: str = '') -> Path:
     """Three panels; ``plant`` the plant's parameters (for the rock's friction curve), ``window`` [s] shaded
     as the part of the run the metrics read (drawn darker in the phase portrait)."""
     js = rec.joint_states
@@ -55,13 +56,9 @@ def plot_phase(rec: Recording, out: Path, plant: dict[str, Any] | None = None,
             ax.axvspan(*window, color='0.9', zorder=0)
     else:
         ax.text(0.5, 0.5, 'no /top_drive/armature in this bag', ha='center', va='center', transform=ax.transAxes)
-    ax.set_xlabel('simulation time [s]')
+    ax.set_xlabel(TIME_LABEL)
     ax.set_title('top drive armature')
     for a in axes:
         a.grid(True, alpha=0.3)
-    fig.suptitle(rec.name)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    fig.suptitle(rec.name + (f'\n{about}' if about else ''), fontsize=11)
+    return save(fig, out)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import matplotlib
 
@@ -13,11 +13,59 @@ import numpy as np  # noqa: E402
 from .recording import Recording  # noqa: E402
 
 
-def plot_run(rec: Recording, out: Path) -> Path:
-    """Bit and table speed, torques and twist of one run."""
+TIME_LABEL = 'run time [s]'   # simulation time in lockstep; realtime: from the plant's first sample
+
+
+def save(fig: Any, out: Path) -> Path:
+    """Lay out, write as PNG and close ``fig``."""
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+def legend_outside(ax: Any, *more: Any) -> None:
+    """One legend for ``ax`` (and twin axes ``more``), right of the plot: never over the data."""
+    handles, labels = [], []
+    for a in (ax, *more):
+        h, lab = a.get_legend_handles_labels()
+        handles, labels = handles + h, labels + lab
+    ax.legend(handles, labels, loc='upper left', bbox_to_anchor=(1.12 if more else 1.01, 1.0), fontsize=8,
+              borderaxespad=0.0)
+
+
+def caption(snapshot: dict[str, dict[str, Any]] | None) -> str:
+    """The run's controller and parameters in one line, from the bag's parameter snapshot ('' without one)."""
+    if not snapshot:
+        return ''
+    node = {k.rsplit('/', 1)[-1]: v for k, v in snapshot.items()}
+    ctl, comp, plant = node.get('controller', {}), node.get('friction_compensator', {}), node.get('plant', {})
+    parts = []
+    if ctl:
+        mode = ctl.get('mode', 'pi')
+        gains = f" kp {ctl.get('kp'):g}, ki {ctl.get('ki'):g}" if mode in ('pi', 'soft_torque') and 'kp' in ctl else ''
+        comp_on = ctl.get('friction_compensation', False) and mode == 'pi'
+        parts.append(f'controller {mode}{gains}' + (f", compensation {comp.get('mode', 'model')}" if comp_on else ''))
+        values = ctl.get('setpoint_values') or []
+        if values:
+            parts.append('Ω_ref ' + ' → '.join(f'{v:g}' for v in values) + ' rad/s')
+    if 't_d' in plant:
+        parts.append(f"rock T_d {plant['t_d']:g} N m")
+    if plant.get('sigma_omega2') or plant.get('sigma_t2'):
+        parts.append(f"noise {plant.get('sigma_omega2', 0):g} rad/s, {plant.get('sigma_t2', 0):g} N m")
+    mode = (ctl or plant).get('clock_mode')
+    if mode:
+        parts.append(f"{mode} {(ctl or plant).get('rate_hz', 0):g} Hz")
+    return ' · '.join(parts)
+
+
+def plot_run(rec: Recording, out: Path, window: tuple[float, float] | None = None, about: str = '') -> Path:
+    """Bit and table speed, torques (T_lob on its own scale) and twist of one run; ``window`` [s] shaded
+    (what the metrics read), ``about`` (see :func:`caption`) under the run's name."""
     js = rec.joint_states
     c = js.columns
-    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(12, 9), sharex=True)
     ax = axes[0]
     ax.plot(js.t, c['omega1'], label='bit speed Ω1')
     ax.plot(js.t, c['omega2'], label='table speed Ω2')
@@ -28,49 +76,54 @@ def plot_run(rec: Recording, out: Path) -> Path:
     if fe is not None and 'omega1_hat' in fe.columns:   # bags from before the observer have no Omega1_hat
         ax.plot(fe.t, fe.columns['omega1_hat'], ':', lw=1, label='estimate Ω̂1 (surface observer)')
     ax.set_ylabel('speed [rad/s]')
-    ax.legend(loc='best')
+    legend_outside(ax)
     ax = axes[1]
-    ax.plot(js.t, c['t2_applied'], label='table torque T2')
-    ax.plot(js.t, c['t_lob'], label='torque on bit T_lob')
-    if '/friction_estimate' in rec.series:
-        fe = rec['/friction_estimate']
-        ax.plot(fe.t, fe.columns['t_lob_hat'], ':', label='estimate T̂_lob')
-    ax.set_ylabel('torque [N m]')
-    ax.legend(loc='best')
+    ax.plot(js.t, c['t2_applied'], label='table torque T2 (left)')
+    ax.set_ylabel('table torque T2 [N m]')
+    right = ax.twinx()   # T_lob is about a tenth of T2: on its own scale
+    right.plot(js.t, c['t_lob'], color='C1', label='torque on bit T_lob (right)')
+    if fe is not None and 't_lob_hat' in fe.columns:
+        right.plot(fe.t, fe.columns['t_lob_hat'], ':', color='C3', label='estimate T̂_lob (right)')
+    right.set_ylabel('torque on bit [N m]')
+    legend_outside(ax, right)
     ax = axes[2]
     ax.plot(js.t, c['phi2'] - c['phi1'], label='twist φ2 − φ1')
     ax.set_ylabel('twist [rad]')
-    ax.set_xlabel('simulation time [s]')
+    ax.set_xlabel(TIME_LABEL)
+    legend_outside(ax)
     for a in axes:
         a.grid(True, alpha=0.3)
-    fig.suptitle(rec.name)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+        if window:
+            a.axvspan(*window, color='0.92', zorder=0, label='_window')
+    if window:
+        axes[0].text(window[0], 1.01, f' analysis window {window[0]:g}–{window[1]:g} s', fontsize=8,
+                     va='bottom', transform=axes[0].get_xaxis_transform())
+    fig.suptitle(rec.name + (f'\n{about}' if about else ''), fontsize=11)
+    return save(fig, out)
+
+
+SIGNALS = {   # what compare overlays: column (or twist) -> values of a recording
+    'twist': lambda rec: rec.joint_states.columns['phi2'] - rec.joint_states.columns['phi1'],
+}
 
 
 def plot_signal(recs: Sequence[Recording], column: str, out: Path, title: str, ylabel: str,
                 reference: bool = True) -> Path:
-    """One joint_states column of several runs overlaid (the paper's figures are of this kind)."""
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    """One joint_states column (or 'twist') of several runs overlaid (the paper's figures are of this kind)."""
+    fig, ax = plt.subplots(figsize=(11, 4.5))
     for rec in recs:
-        ax.plot(rec.joint_states.t, rec.joint_states.columns[column], label=rec.name)
+        values = SIGNALS[column](rec) if column in SIGNALS else rec.joint_states.columns[column]
+        ax.plot(rec.joint_states.t, values, label=rec.name)
     if reference and recs:
         ref = recs[0].reference_at_joint_states()
         if not np.isnan(ref).all():
             ax.plot(recs[0].joint_states.t, ref, 'k--', lw=1, label='Ω_ref')
-    ax.set_xlabel('simulation time [s]')
+    ax.set_xlabel(TIME_LABEL)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc='best')
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    legend_outside(ax)
+    return save(fig, out)
 
 
 def plot_map(omega_refs: np.ndarray, rows: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]], out: Path) -> Path:
@@ -87,8 +140,4 @@ def plot_map(omega_refs: np.ndarray, rows: dict[str, tuple[np.ndarray, np.ndarra
     ax.set_title('Where the bit sticks and slips (red circles: the bit stops)')
     ax.grid(True, alpha=0.3)
     ax.legend(loc='upper left', fontsize=8)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save(fig, out)
