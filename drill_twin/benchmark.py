@@ -185,9 +185,10 @@ def main(quick: bool = False) -> int:
     loop, total = bench_one_process()
     print(f'four nodes, one process    {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
           '(composed `twin`, nobody else listening)')
-    loop, total, _startup = _launched(one_process=True, bag_dir=None)
-    print(f'  ... with a DDS observer  {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
-          '(drill-twin run --one-process --no-record: the launcher watches joint_states)')
+    loop, total, startup = _launched(one_process=True, bag_dir=None)
+    print(f'  ... with a DDS observer  {loop:10.1f}x real time (loop), {total:.1f}x including start-up; '
+          f'start-up (launch to step 1) {startup:.2f} s (drill-twin run --one-process --no-record: the launcher '
+          'watches joint_states)')
     loop, total, startup = bench_four_processes(None)
     print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up; '
           f'start-up (launch to step 1) {startup:.2f} s')

@@ -57,6 +57,14 @@ def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
     return cmd + ['--ros-args', '--params-file', str(params_file), '-r', f'__ns:=/{namespace}']
 
 
+def starting(up: set[str], expected: tuple[str, ...]) -> str:
+    """What a starting run waits for, in one line."""
+    waiting = [n for n in expected if n not in up]
+    if waiting:
+        return f"{len(expected) - len(waiting)} of {len(expected)} nodes up; waiting for {', '.join(waiting)}"
+    return 'every node is up; waiting for the first joint_states (the plant waits for its subscribers)'
+
+
 def node_name_of(argv: list[str]) -> str | None:
     """The node a command line of :func:`node_command` starts (None for any other command)."""
     known = (*TWIN.names, 'recorder', 'replay')
@@ -100,15 +108,19 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                       lockstep=timing.clock_mode == 'lockstep')
     t0 = time.monotonic()
     last_report = [0.0]
+    expected = (*TWIN.names, *(('recorder',) if bag_dir is not None else ()))
 
     def watch(seconds: float) -> None:   # the supervisor's pause: spin the monitor, report progress
         monitor.spin(seconds)
         now = time.monotonic()
         if progress is not None and now - last_report[0] > 1.0:
             last_report[0] = now
-            done = max(monitor.newest, 0)
-            progress.write(f'  t = {done * timing.dt:7.2f} / {scenario.duration_s:g} s simulated '
-                           f'({100.0 * done / max(last_step, 1):5.1f} %), {now - t0:6.1f} s wall\n')
+            if monitor.newest < 0:   # start-up: say what it waits for
+                progress.write(f'  starting ({now - t0:4.1f} s wall): {starting(monitor.nodes_up(), expected)}\n')
+            else:
+                done = monitor.newest
+                progress.write(f'  t = {done * timing.dt:7.2f} / {scenario.duration_s:g} s simulated '
+                               f'({100.0 * done / max(last_step, 1):5.1f} %), {now - t0:6.1f} s wall\n')
             progress.flush()
 
     supervisor = Supervisor(run_dir, commands, observers=('recorder',) if bag_dir is not None else (),

@@ -59,6 +59,11 @@ class Monitor:
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
 
+    def nodes_up(self) -> set[str]:
+        """Names of the nodes in this twin's namespace that the ROS graph shows."""
+        ns = self.node.get_namespace()
+        return {name for name, space in self.node.get_node_names_and_namespaces() if space == ns}
+
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while True:

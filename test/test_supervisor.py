@@ -29,3 +29,11 @@ def test_observers_that_finish_in_time_leave_the_run_successful(tmp_path):
                             observers=('recorder',), observer_grace_s=5.0)
     assert supervisor.run() == 0
     assert supervisor.messages == []
+
+
+def test_a_starting_run_says_which_nodes_it_still_waits_for():
+    from drill_twin.launcher import starting
+    expected = ('plant', 'top_drive', 'friction_compensator', 'controller', 'recorder')
+    assert starting({'plant', 'controller', 'launcher_monitor'}, expected) == \
+        '2 of 5 nodes up; waiting for top_drive, friction_compensator, recorder'
+    assert starting(set(expected), expected).startswith('every node is up; waiting for the first joint_states')
