@@ -63,8 +63,24 @@ def test_start_up_only_parameters_are_refused_while_running(rclpy_context):
     node = PlantNode(context=rclpy_context)
     try:
         (r,) = set_remotely(rclpy_context, '/drill/plant', [Parameter('j1', value=400.0)], node)
-        assert not r.successful and 'start-up only' in r.reason
+        assert not r.successful and 'read-only' in r.reason
         assert node.state.records[DrillstringParams].j1 == 374.0
+    finally:
+        node.destroy_node()
+
+
+def test_descriptors_carry_read_only_and_ranges_rqt_can_use(rclpy_context):
+    import sys
+    node = ControllerNode(context=rclpy_context)
+    try:
+        j1, kp, rate, dead, mode = node.describe_parameters(['j1', 'kp', 'rate_hz', 'dead_after_steps', 'mode'])
+        assert j1.read_only and not kp.read_only and rate.read_only and not mode.read_only
+        assert 'read at start-up only' in j1.additional_constraints
+        (r,) = j1.floating_point_range            # (0, +inf): the open side as the largest double
+        assert r.from_value == 0.0 and r.to_value == sys.float_info.max
+        (r,) = dead.integer_range                 # [1, 100000]
+        assert (r.from_value, r.to_value) == (1, 100000)
+        assert not mode.floating_point_range and not mode.integer_range
     finally:
         node.destroy_node()
 

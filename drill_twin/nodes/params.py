@@ -1,10 +1,11 @@
 """ROS parameters declared from the core's parameter records (one Spec, one range)."""
 from __future__ import annotations
 
+import sys
 from dataclasses import fields
 from typing import Any, Callable, Sequence
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -15,19 +16,33 @@ _TYPES = {bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRIN
           tuple: ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
+INT_MAX = 2**63 - 1
+
+
 def descriptor(name: str, f: Any) -> ParameterDescriptor:
+    """The parameter's ROS descriptor: a start-up-only parameter is read_only; a bounded number gets
+    its range (an open side as the type's largest value, so rqt_reconfigure draws a slider; an
+    exclusive bound is included here and refused by the on-set check, which names it)."""
     spec = f.metadata['spec']
     d = ParameterDescriptor(
         name=name, type=_TYPES[type(f.default)],
         description=f'{spec.description} [{spec.unit}] (default from: {spec.source})',
         additional_constraints=f"allowed: {spec.allowed()}; "
                                f"{'changeable while running' if spec.runtime else 'read at start-up only'}",
-        read_only=False)
-    if isinstance(f.default, float) and spec.min is not None and spec.max is not None:
-        # one-sided and open ranges are stated in additional_constraints and checked by the
-        # on-set callback, whose message names the range in the parameter's units
-        d.floating_point_range = [FloatingPointRange(from_value=float(spec.min), to_value=float(spec.max), step=0.0)]
+        read_only=not spec.runtime)
+    if spec.min is None and spec.max is None or isinstance(f.default, bool):
+        return d
+    if isinstance(f.default, float):
+        lo, hi = _bounds(spec, float, sys.float_info.max)
+        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    elif isinstance(f.default, int):
+        lo, hi = _bounds(spec, int, INT_MAX)
+        d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=0)]
     return d
+
+
+def _bounds(spec: Any, kind: type, largest: Any) -> tuple[Any, Any]:
+    return (kind(spec.min) if spec.min is not None else -largest, kind(spec.max) if spec.max is not None else largest)
 
 
 ROS_OWN = {'use_sim_time', 'start_type_description_service'}   # rclpy's own, not ours
