@@ -9,7 +9,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..core.params import ParameterError, from_mapping
+from ..core.params import ParameterError, from_mapping, validate_value
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
           float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
@@ -60,11 +60,14 @@ class ParameterBinding:
         self.node = node
         self.classes = list(classes)
         self.owner: dict[str, type] = {}
+        overrides = getattr(node, '_parameter_overrides', {})
         for cls in self.classes:
             for f in fields(cls):
                 if f.name in self.owner:
                     raise RuntimeError(f'parameter {f.name} declared twice')
                 self.owner[f.name] = cls
+                if f.name in overrides:   # ours first: the message names the range in the parameter's units
+                    validate_value(cls, f.name, _value(overrides[f.name]))
                 default = list(f.default) if isinstance(f.default, tuple) else f.default
                 node.declare_parameter(f.name, default, descriptor(f.name, f))
         self.records: dict[type, Any] = {}
