@@ -16,6 +16,7 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Sequence
 
@@ -170,6 +171,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:   # `drill-twin analyze BAG | head`: the reader left; no traceback
+        sys.stdout = open(os.devnull, 'w')
+        return 0
 
 
 if __name__ == '__main__':

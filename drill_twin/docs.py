@@ -8,7 +8,7 @@ from .core.config import NODE_RECORDS
 from .core.params import TimingParams
 from .core.spec import spec_of
 from .core.wiring import FIELDS, TWIN, Wiring
-from .interface.topics import CLOCK, INPUT_MISSES, ROS_CLOCK
+from .interface.topics import CLOCK, INPUT_MISSES, ROS_CLOCK, RUN_START
 
 
 def _row(f) -> str:
@@ -52,6 +52,9 @@ def interface_table(wiring: Wiring = TWIN, namespace: str = 'drill') -> str:
                  'simulation time of each step (recorded) |')
     lines.append(f'| `{ROS_CLOCK}` | rosgraph_msgs/Clock | {wiring.clock_source} (lockstep only, while subscribed) | '
                  'the same, for `use_sim_time` nodes (not recorded: two twins on one domain both publish it) |')
+    lines.append(f'| `/{namespace}/{RUN_START}` | builtin_interfaces/Time | {wiring.clock_source} (realtime only) | '
+                 "ROS time of the run's step 0, published once, transient-local depth 1 (`ros2 topic echo "
+                 "--qos-durability transient_local`): a node's run time counts from it, also after a restart |")
     lines.append(f'| `/{namespace}/<node>/{INPUT_MISSES}` | std_msgs/UInt64 | each node (realtime only) | '
                  'inputs held for lack of a fresh sample, total (also logged) |')
     return '\n'.join(lines)

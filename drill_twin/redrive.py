@@ -13,9 +13,10 @@ from .bag.writer import prepare_bag_dir_check
 from .core.config import ros_parameter_file, with_timing
 from .core.params import TimingParams
 from .core.wiring import TWIN
-from .interface.topics import CLOCK, clock_topic
+from .interface.topics import CLOCK, WALL_CLOCK_FROM_S, clock_topic
 from .launcher import node_command
 from .supervisor import Supervisor
+from .wire import JointStateLayout
 
 
 def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, Any]] | None = None,
@@ -30,6 +31,9 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     js = recorded.find('/joint_states')
     if js is None:
         raise BagError(f'{bag}: no */joint_states to re-drive with')
+    first = next(iter(recorded.messages({js.name})), None)
+    if first is not None and JointStateLayout.stamp(first.data)[0] >= WALL_CLOCK_FROM_S:
+        raise BagError(f'{bag}: a realtime run (stamped with ROS time); redrive re-computes lockstep runs only')
     snapshot = parameter_snapshot(bag)
     records = {}
     nodes = redriven_devices()

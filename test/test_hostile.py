@@ -316,7 +316,7 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
     assert all(v < 5.0 for v in late_report.values()), late_report
 
 
-@pytest.mark.parametrize('victim', ['top_drive', 'controller'])
+@pytest.mark.parametrize('victim', ['plant', 'top_drive', 'controller'])
 def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domain, victim):
     """Realtime: SIGSTOP one node for 1.5 s (150 steps, beyond the 1 s stamp window), then SIGCONT.
     Its subscribers declare it dead, then alive again, and the twin runs on: its samples keep coming."""

@@ -8,12 +8,11 @@ import numpy as np
 
 from ..bag.reader import Bag, BagError, open_bag
 from ..core.wiring import Topic
-from ..interface.topics import JOINT_STATE, Decoder, series as wiring_series
+from ..interface.topics import JOINT_STATE, WALL_CLOCK_FROM_S, Decoder, series as wiring_series
 from ..wire import WireError, decode_joint_state
 
 # topic-name suffix -> the wiring topic (its signals are the series' columns after t)
 SERIES: dict[str, Topic] = wiring_series()
-WALL_CLOCK_FROM_S = 946_684_800   # 2000-01-01: a later stamp is ROS (wall) time, an earlier one simulation time
 
 
 @dataclass

@@ -47,6 +47,7 @@ REALTIME = Qos('keep_last', REALTIME_DEPTH, 'reliable', 'volatile')
 OBSERVER = LOCKSTEP          # recorder, monitor: lose nothing while lagging
 ROS_CLOCK = Qos('keep_last', 1, 'reliable', 'volatile')   # /clock for use_sim_time nodes (best effort ones too)
 COMMAND = Qos('keep_last', 10, 'reliable', 'volatile')   # operator input: what `ros2 topic pub` offers
+LATCHED = Qos('keep_last', 1, 'reliable', 'transient_local')   # one fact, also for who subscribes late
 
 
 def twin(lockstep: bool) -> Qos:

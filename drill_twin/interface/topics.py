@@ -19,6 +19,9 @@ CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 FLOAT64 = 'std_msgs/msg/Float64'
 UINT64 = 'std_msgs/msg/UInt64'
 INPUT_MISSES = 'input_misses'   # per node: inputs held for lack of a fresh sample (realtime)
+RUN_START = 'run_start'   # realtime: the ROS time of the run's step 0, from the clock source, latched
+TIME_TYPE = 'builtin_interfaces/msg/Time'
+WALL_CLOCK_FROM_S = 946_684_800   # 2000-01-01: a later stamp is ROS (wall) time (realtime), an earlier one simulation time
 
 
 @lru_cache(maxsize=None)

@@ -16,6 +16,9 @@ from typing import Callable
 
 from std_msgs.msg import UInt64
 
+from ..interface.topics import RUN_START
+from . import qos
+
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 
 
@@ -51,10 +54,14 @@ class RealtimeStepping:
         if now >= due:
             if now - due > MAX_CATCH_UP_S:   # far behind: re-anchor rather than burst
                 self.overruns += 1
-                self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; '
-                                          'restarting the clock on the grid (steps skipped)', throttle_duration_sec=5.0)
-                self._anchor(now)
-                self._ticks -= 1   # the grid point just passed runs now
+                self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; restarting '
+                                          'the clock' + (' (stamps now trail ROS time by that)' if self.is_clock_source
+                                                         else ''), throttle_duration_sec=5.0)
+                if self.is_clock_source:   # its steps go on one by one: each is one simulated period
+                    self._grid_step, self._t0, self._ticks = self.step - 1, now - period, 0
+                else:
+                    self._anchor(now)
+                    self._ticks -= 1   # the grid point just passed runs now
             self._ticks += 1   # a short lag is caught up tick by tick, so the mean rate stays rate_hz
             if self.is_clock_source or self.clock_input is None:
                 self.step = self._grid_step + self._ticks + (0 if self.is_clock_source else 1)
@@ -62,9 +69,41 @@ class RealtimeStepping:
             due = self._t0 + (self._ticks + 1) * period
         return max(0.0, due - time.monotonic())
 
+    def setup_run_start(self) -> None:
+        """The clock source publishes the run's step 0 (ROS time) once, latched, on run_start; every
+        other node takes its run origin from it (also one restarted mid-run), else from the clock
+        source's first sample it hears."""
+        from builtin_interfaces.msg import Time
+        if self.is_clock_source:
+            self._run_start_pub = self.create_publisher(Time, RUN_START, qos.LATCHED)
+        else:
+            self.create_subscription(Time, RUN_START, self._on_run_start, qos.LATCHED)
+
+    def publish_run_start(self) -> None:
+        from builtin_interfaces.msg import Time
+        sec, nanosec = divmod(self.origin_step * self.period_ns, 1_000_000_000)
+        self._run_start_pub.publish(Time(sec=sec, nanosec=nanosec))
+
+    def _on_run_start(self, msg) -> None:
+        stamp = msg.sec * 1_000_000_000 + msg.nanosec
+        window = max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
+        if stamp < 0 or stamp % self.period_ns or stamp // self.period_ns > time.time_ns() // self.period_ns + window:
+            topic = self.resolve_topic_name(RUN_START)
+            self.door_counts[(topic, 'stamp')] += 1
+            self.get_logger().warning(f'input refused: {topic}: {msg.sec} s {msg.nanosec} ns is not a step of the '
+                                      f'ROS-time grid at {self.timing.rate_hz:g} Hz up to now', throttle_duration_sec=5.0)
+            return
+        self.origin_step = stamp // self.period_ns
+
     def restart_clock(self) -> None:
-        """Start ticking on the grid at this node's phase (from the wiring)."""
-        self._anchor(time.monotonic())
+        """Start ticking on the grid at this node's phase (from the wiring); the clock source once,
+        from the run's step 0 (a grid point passed since is caught up, not skipped)."""
+        now = time.monotonic()
+        if not self.is_clock_source:
+            self._anchor(now)
+        elif getattr(self, '_t0', None) is None:
+            self._grid_step, self._ticks = self.origin_step, 0
+            self._t0 = now - (time.time_ns() - self.origin_step * self.period_ns) * 1e-9
         if self.origin_step is None and self.clock_input is None:
             self.origin_step = self._grid_step   # no clock source among its inputs: its run time is its own
         self._started = time.monotonic()

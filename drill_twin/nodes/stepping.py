@@ -73,6 +73,8 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         self.period_ns = self.timing.period_ns
         self.lockstep = self.timing.clock_mode == 'lockstep'
         self.qos = qos.twin(self.lockstep)
+        if not self.lockstep:
+            self.setup_run_start()
         self.steps = self.timing.steps if self.timing.duration_s > 0 else None   # the run's length
         self.origin_step: int | None = 0 if self.lockstep else None   # realtime: set by the first sample
         self.inputs: list[Input] = []
@@ -133,8 +135,9 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         window = max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
 
         def ok(k: int) -> bool:
-            if port.newest is None:
-                return True   # a first sample: the clock source's sets this node's time base; a peer may have started earlier
+            if port.newest is None:   # a first sample: near ROS time now, or within this run (a peer started earlier)
+                return abs(k - time.time_ns() // self.period_ns) <= window or (
+                    self.origin_step is not None and k >= self.origin_step)
             return abs(k - (self.step - 1)) <= window
         return ok
 
@@ -202,9 +205,13 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     def _publish_initial(self) -> None:
         for check in self._outside:
             check.refresh()
-        first = 0 if self.lockstep else time.time_ns() // self.period_ns   # realtime: ROS time on the grid
-        if self.is_clock_source:
-            self.origin_step = first
+        if self.lockstep:
+            first = 0
+        elif self.is_clock_source:   # realtime: the run's step 0 is now, on the ROS-time grid
+            first = self.origin_step = time.time_ns() // self.period_ns
+            self.publish_run_start()
+        else:   # before the run (an initial output stamped inside it would pass for a computed step)
+            first = self.origin_step if self.origin_step is not None else time.time_ns() // self.period_ns
         self.publish_step(first, None)
         self.step = first + 1
 
