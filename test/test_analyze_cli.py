@@ -238,3 +238,10 @@ def test_the_run_figure_shades_the_window_and_gives_t_lob_its_own_scale(tmp_path
         legend = ax.get_legend()
         assert legend is not None and legend.get_bbox_to_anchor().x0 > ax.get_window_extent().x1   # right of the plot
     plt.close(fig)
+
+
+def test_redrive_refuses_a_realtime_bag_up_front(tmp_path):
+    bag = step_bag(tmp_path / 'rt', origin_ns=1_797_310_000 * 10**9)
+    r = subprocess.run([str(BIN / 'drill-twin'), 'redrive', str(bag), '--bag-dir', str(tmp_path / 'out'),
+                        '--log-dir', str(tmp_path / 'log')], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and 'a realtime run' in r.stderr and 'Traceback' not in r.stderr, r.stderr

@@ -20,6 +20,7 @@ from ..interface.topics import RUN_START
 from . import qos
 
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
+CATCH_UP_S = 0.02     # a tick later than this (and two periods) runs in a burst after this process stalled
 
 
 class RealtimeStepping:
@@ -40,10 +41,12 @@ class RealtimeStepping:
     def has_all_first_samples(self) -> bool:
         """Start-up: a follower waits for a sample on every input; the clock source starts at once
         (everyone's time base; it keeps its initial output until it has heard every input)."""
-        return self.is_clock_source or all(p.newest is not None for p in self.inputs)
+        return self.is_clock_source or (self.run_start_heard and all(p.newest is not None for p in self.inputs))
 
     def missing_first_samples(self) -> str:
         missing = [p.topic for p in self.inputs if p.newest is None]
+        if not self.run_start_heard:   # then the run's time counts from the plant's first sample it heard
+            missing.append(self.resolve_topic_name(RUN_START))
         return f"a sample on {', '.join(missing)} (holding those inputs)"
 
     def seconds_to_next_tick(self) -> float:
@@ -65,7 +68,7 @@ class RealtimeStepping:
             self._ticks += 1   # a short lag is caught up tick by tick, so the mean rate stays rate_hz
             if self.is_clock_source or self.clock_input is None:
                 self.step = self._grid_step + self._ticks + (0 if self.is_clock_source else 1)
-            self._realtime_tick(catching_up=now - due > period / 2)
+            self._realtime_tick(catching_up=now - due > max(2 * period, CATCH_UP_S))
             due = self._t0 + (self._ticks + 1) * period
         return max(0.0, due - time.monotonic())
 
@@ -74,6 +77,7 @@ class RealtimeStepping:
         other node takes its run origin from it (also one restarted mid-run), else from the clock
         source's first sample it hears."""
         from builtin_interfaces.msg import Time
+        self.run_start_heard = False   # a follower starts its clock once it has (or after startup_timeout_s)
         if self.is_clock_source:
             self._run_start_pub = self.create_publisher(Time, RUN_START, qos.LATCHED)
         else:
@@ -93,7 +97,7 @@ class RealtimeStepping:
             self.get_logger().warning(f'input refused: {topic}: {msg.sec} s {msg.nanosec} ns is not a step of the '
                                       f'ROS-time grid at {self.timing.rate_hz:g} Hz up to now', throttle_duration_sec=5.0)
             return
-        self.origin_step = stamp // self.period_ns
+        self.origin_step, self.run_start_heard = stamp // self.period_ns, True
 
     def restart_clock(self) -> None:
         """Start ticking on the grid at this node's phase (from the wiring); the clock source once,
@@ -120,9 +124,10 @@ class RealtimeStepping:
         self._ticks = 0
 
     def _realtime_tick(self, catching_up: bool = False) -> None:
-        """One step with the newest inputs. ``catching_up``: a tick run late, in a burst after this
-        process stalled; its peers stalled too, likely, so an input without a fresh sample is not
-        counted as held or stale then."""
+        """One step with the newest inputs. ``catching_up``: a tick run in a burst after this process
+        stalled (later than two periods and CATCH_UP_S); its peers stalled too, likely, so an input
+        without a fresh sample is not counted as held or stale then (a scheduling delay shorter than
+        that, common beside busy cores, still counts: the watchdog must see a stopped peer)."""
         if self.finished or self.error is not None:
             return
         dead_after = self.timing.dead_after_steps
