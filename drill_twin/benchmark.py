@@ -150,12 +150,12 @@ def _dds_floor(loop: float, quick: bool) -> None:
           f'{floor.percentile_s(0.99) * 1e6:.0f} us p99')
     latency_floor = dt / (hops * hop)
     serial_floor = dt / ((publications + deliveries) * hop / 2)   # a round trip: 2 publications + 2 deliveries
-    cores = os.cpu_count() or 1
+    cores = min(os.cpu_count() or 1, 4)   # four processes use at most four
     print(f'  a step: {publications} publications, {deliveries} deliveries, {hops} hop on the critical path; '
           f'at the floor {latency_floor:.0f}x (one hop a step), {serial_floor:.0f}x (every message one after '
-          f'another), {serial_floor * min(cores, 4):.0f}x (spread over {min(cores, 4)} cores)')
+          f'another), {serial_floor * cores:.0f}x (spread over {cores} cores)')
     print(f'  four processes ({loop:.1f}x) reach {100 * loop / latency_floor:.0f} %, {100 * loop / serial_floor:.0f} % '
-          f'and {100 * loop / (serial_floor * min(cores, 4)):.0f} % of these floors')
+          f'and {100 * loop / (serial_floor * cores):.0f} % of these floors')
 
 
 def _realtime(duration_s: float) -> None:

@@ -132,7 +132,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         return port
 
     def _realtime_step_ok(self, port: Input) -> Callable[[int], bool]:
-        window = max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
+        window = self.window_steps
 
         def ok(k: int) -> bool:
             if port.newest is None:   # a first sample: near ROS time now, or within this run (a peer started earlier)
@@ -218,6 +218,11 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     shared_gate: Callable[[], bool] | None = None   # composed: every node waits for the plant's gate
     is_clock_source = False   # its samples set everyone's time base
     phase = 0.0               # realtime: where in the period this node ticks (a fraction)
+
+    @property
+    def window_steps(self) -> int:
+        """Realtime: stamp_window_s in steps (at least one)."""
+        return max(1, int(round(self.timing.stamp_window_s * 1e9 / self.period_ns)))
 
     @property
     def last_step(self) -> int | None:
