@@ -5,7 +5,8 @@ ticks at its phase of the period (from the wiring: the clock source at 0, every 
 its inputs' publishers), so on one machine a sample is in before its subscriber's tick. The clock
 source publishes step K at its deadline, stamped so; a follower publishes the clock source's newest
 step + 1 (due at the next grid point). A lag up to MAX_CATCH_UP_S is caught up tick by tick (the mean
-rate stays ``rate_hz``); a longer one re-anchors on the grid and counts an overrun. A tick uses the
+rate stays ``rate_hz``); a longer one counts an overrun and restarts the clock (a follower on the
+grid again; the clock source goes on step by step, its stamps then trailing ROS time). A tick uses the
 newest sample of every input; an input that brought none since the last tick is held and counted
 (``~/input_misses`` and a throttled warning); one never heard is not, during ``startup_timeout_s``.
 """
