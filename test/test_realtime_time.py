@@ -37,7 +37,7 @@ def test_a_controller_restarted_mid_run_keeps_the_runs_schedule_and_ends_with_it
     from sensor_msgs.msg import JointState
 
     from drill_twin.nodes import qos
-    params = _params(tmp_path, 14.0)
+    params = _params(tmp_path, 20.0)   # room for a slow restart beside busy cores
     procs = {n: _start(n, params) for n in ('plant', 'top_drive', 'friction_compensator', 'controller')}
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -58,23 +58,24 @@ def test_a_controller_restarted_mid_run_keeps_the_runs_schedule_and_ends_with_it
                 executor.spin_once(timeout_sec=0.05)
         spin_until(lambda: len(plant) >= 500, 60.0)   # 5 s into the run: past the setpoint step
         assert len(plant) >= 500, {n: p.poll() for n, p in procs.items()}
+        # a late subscriber of run_start (5 s into the run, while the plant runs) is handed the run's step 0
+        starts: list[int] = []
+        node.create_subscription(Time, '/drill/run_start',
+                                 lambda m: starts.append(m.sec * 10**9 + m.nanosec), qos.LATCHED)
+        spin_until(lambda: starts, 10.0)
+        assert len(starts) == 1 and starts[0] % 10_000_000 == 0 and abs(starts[0] * 1e-9 - time.time()) < 60.0, (
+            starts, {n: p.poll() for n, p in procs.items()})
+        assert min(plant) >= starts[0]
         procs['controller'].kill()
         procs['controller'].wait()
         restarted_at = len(commands)
         procs['controller'] = _start('controller', params)
         spin_until(lambda: len(commands) > restarted_at + 200, 30.0)   # 2 s of the new controller's commands
-        # a late subscriber of run_start is handed the run's step 0: the plant's first stamp
-        starts: list[int] = []
-        node.create_subscription(Time, '/drill/run_start',
-                                 lambda m: starts.append(m.sec * 10**9 + m.nanosec), qos.LATCHED)
-        spin_until(lambda: starts, 10.0)
-        assert len(starts) == 1 and starts[0] % 10_000_000 == 0 and abs(starts[0] * 1e-9 - time.time()) < 60.0
-        assert min(plant) >= starts[0]
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
     outs = {}
-    for name, p in procs.items():   # every node ends by itself at the run's end (14 s after run_start)
+    for name, p in procs.items():   # every node ends by itself at the run's end (20 s after run_start)
         try:
             outs[name], _ = p.communicate(timeout=30)
         except subprocess.TimeoutExpired:
@@ -82,7 +83,7 @@ def test_a_controller_restarted_mid_run_keeps_the_runs_schedule_and_ends_with_it
             outs[name], _ = p.communicate(timeout=10)
             raise AssertionError(f'{name} did not end with the run:\n{outs[name][-1500:]}') from None
         assert p.returncode == 0, (name, outs[name][-1500:])
-    assert 'finished 1400 steps' in outs['controller'], outs['controller'][-1500:]
+    assert 'finished 2000 steps' in outs['controller'], outs['controller'][-1500:]
     # the restarted controller's commands follow the run's schedule: 10 rad/s (from t = 4 s), never again 5
     # (0: its initial output, repeated until it has heard every input)
     after = [w for _stamp, w in commands[restarted_at:]]
