@@ -48,6 +48,36 @@ def _settling(rows: list[dict[str, Any]], omega_ref: float) -> str:
     return f'{num(min(vals), "s")} to {num(max(vals), "s")}'
 
 
+def floor_lines(spec: Any, best: list[dict[str, Any]], missed: list[float]) -> list[str]:
+    """The floor that the study's noise sets at the setpoints the goal missed (up to three of them; the
+    nominal and the hardest rock), beside the best controller's severity there."""
+    from ..study.noise_floor import floor
+    if not missed:
+        return []
+    lines = [f"- The floor that noise sets (`drill_twin/study/noise_floor.py`): an oracle, the minimum-variance "
+             "controller of the string linearised with the rock's own friction slope, with the exact input and no "
+             f"torque limit, measuring Ω2 with {num(spec.sigma_omega2, 'rad/s')} of noise a sample at "
+             f"{num(spec.rate_hz, 'Hz')}, run on the twin's plant from the steady state (severity over three noise "
+             "seeds, best of three designs):", '',
+             '| Ω_ref [rad/s] | T_d × nominal | oracle severity | best controller\'s severity |', '|---|---|---|---|']
+    out_of_reach = []
+    scales = sorted({1.0, max(spec.t_d_scale)} & set(spec.t_d_scale)) or [max(spec.t_d_scale)]
+    for w in missed[:3]:
+        for scale in scales:   # the nominal rock and the hardest
+            f = floor(w, scale, spec.sigma_omega2, spec.rate_hz, duration_s=spec.duration_s)
+            mine = [r['severity'] for r in best if r['omega_ref_rad_s'] == w and r['t_d_scale'] == scale]
+            lines.append(f"| {num(w)} | {num(scale)} | {num(f.severity_min)}–{num(f.severity_max)} | "
+                         f"{num(mine[0]) if mine else '–'} |")
+            if f.severity_min >= SEVERITY_MAX:
+                out_of_reach.append(f'{num(w)} rad/s on the {num(scale)} × rock')
+    lines += ['', '  ' + (f"Where the oracle stays above {num(SEVERITY_MAX)} ({', '.join(out_of_reach)}), no "
+                          "controller measuring the table speed can meet the goal at this noise: the goal is out "
+                          "of reach there, not merely unmet." if out_of_reach else
+                          f"The oracle gets below {num(SEVERITY_MAX)} in these cells: the goal is within reach of "
+                          "a better estimator.")]
+    return lines
+
+
 def section(out_dir: Path, progress: bool = False) -> list[str]:
     spec = load(share_dir() / 'studies' / 'surface_control.yaml')
     rows = run_study(spec, progress=progress)
@@ -85,6 +115,7 @@ def section(out_dir: Path, progress: bool = False) -> list[str]:
               + ('**met**.' if not missed else f"**not met** at {_band(missed, grid)} rad/s, where the worst severity is "
                  f"{num(max(r['severity'] for r in best if r['omega_ref_rad_s'] in missed))} and the lowest Ω1 "
                  f"{num(min(r['min_omega1_late_rad_s'] for r in best if r['omega_ref_rad_s'] in missed), 'rad/s')}."),
+              *floor_lines(spec, best, missed),
               f"- Observer ({best_key[0]} cells from {num(band[0] if band else 0.0, 'rad/s')} up, noise on, after 10 s): "
               f"Ω̂1 RMS error at most {num(max(r['omega1_hat_rms_error_pct'] for r in ob))} % of Ω_ref, T̂_lob at most "
               f"{num(max(r['t_lob_hat_rms_error_pct'] for r in ob))} % of T_lob (targets 5 % and 10 %); it uses no "

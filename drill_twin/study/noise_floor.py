@@ -1,0 +1,157 @@
+"""The stick-slip floor that measurement noise sets: the least severity any controller measuring the
+table speed can reach at an operating point, found with an oracle.
+
+The oracle is the minimum-variance controller (LQG with nearly free torque) of the string linearised
+at the operating point with the ROCK's own friction slope and torque on bit, knowledge no rig has.
+It has the exact model, the exact input (its own command, one step late), and no torque limit. It
+measures the table speed with white noise of ``sigma_omega2`` per sample at the twin's rate. It runs
+on the twin's plant device, so the integrator, the friction curve and the noise generator are the
+twin's own. Whatever the oracle cannot hold, no surface-only controller can hold. A cell where its
+severity exceeds issue 7's 0.1 is out of reach at that noise.
+
+Units: SI (rad, rad/s, N m, s); ``rho`` weighs torque [1/(N m)^2] against the bit speed [s^2/rad^2].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..analysis.metrics import stick_slip_severity
+from ..core.friction import FrictionParams, t_lob, t_lob_slope
+from ..core.noise import NoiseParams
+from ..core.observer import string_model
+from ..core.plant import PLANT, DrillstringParams, InitialState
+from .cells import LATE_S
+
+RHOS = (1e-10, 1e-9, 1e-8)   # the oracle's designs: torque weights from nearly free to cheap
+BIAS_RATE = 0.01             # [N m/s^0.5] random walk the oracle allows its T_lob (it knows T_lob exactly)
+
+
+@dataclass(frozen=True)
+class Oracle:
+    """The oracle at one operating point: x = (twist, Omega1, Omega2, T_lob) - equilibrium, then the
+    command sent one step before; x+ = F x + G u, u = -K x_hat, x_hat corrected by L on Omega2."""
+
+    f: np.ndarray
+    g: np.ndarray
+    gain: np.ndarray
+    k: np.ndarray
+    omega_ref: float
+    twist: float     # [rad] equilibrium twist
+    torque: float    # [N m] equilibrium T2
+
+
+def operating_point(s: DrillstringParams, rock: FrictionParams, omega_ref: float) -> tuple[float, float, float]:
+    """(friction slope [N m s/rad], twist [rad], T2 [N m]) of the rock's steady state at ``omega_ref``."""
+    a = (rock.alpha1, rock.alpha2, rock.alpha3)
+    twist = (t_lob(omega_ref, rock.t_d, *a) + s.c1 * omega_ref) / s.k
+    return t_lob_slope(omega_ref, rock.t_d, *a), twist, s.c2 * omega_ref + s.k * twist
+
+
+def design(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
+           rho: float = 1e-9) -> Oracle:
+    from scipy.linalg import solve_discrete_are
+    slope, twist, torque = operating_point(s, rock, omega_ref)
+    a, b = string_model(s.j1, s.j2, s.c1 + slope, s.c2, s.k, dt)
+    f = np.zeros((5, 5))
+    f[:4, :4], f[:4, 4] = a, b[:, 0]       # the plant sees the command sent one step before
+    g = np.zeros((5, 1))
+    g[4, 0] = 1.0
+    c = np.zeros((1, 5))
+    c[0, 2] = 1.0
+    q = np.eye(5) * 1e-14
+    q[3, 3] += BIAS_RATE ** 2 * dt
+    p = solve_discrete_are(f.T, c.T, q, np.array([[sigma_omega2 ** 2]]))
+    gain = (p @ c.T / (c @ p @ c.T + sigma_omega2 ** 2))[:, 0]
+    fc = f.copy()
+    fc[3, 3] = 0.999                        # T_lob is not controllable: let the cost forget it
+    qc = np.eye(5) * 1e-12
+    qc[1, 1] = 1.0                          # the bit speed is what counts
+    x = solve_discrete_are(fc, g, qc, np.array([[rho]]))
+    k = np.linalg.solve(rho + g.T @ x @ g, g.T @ x @ fc)[0]
+    return Oracle(f, g, gain, k, omega_ref, twist, torque)
+
+
+def predicted_std(o: Oracle, sigma_omega2: float) -> float:
+    """Std of Omega1 [rad/s] of the linear closed loop driven by the measurement noise (inf if unstable)."""
+    from scipy.linalg import solve_discrete_lyapunov
+    n = o.f.shape[0]
+    true = o.f.copy()
+    true[3, 3] = 0.0                        # the true T_lob is that of the operating point
+    c = np.zeros(n)
+    c[2] = 1.0
+    m = np.zeros((2 * n, 2 * n))
+    m[:n, :n], m[:n, n:] = true, -np.outer(o.g[:, 0], o.k)
+    pred = o.f - np.outer(o.g[:, 0], o.k)
+    # x_hat+ = pred x_hat + L (y+ - c pred x_hat), y+ = c (true x - G K x_hat) + noise
+    m[n:, :n] = np.outer(o.gain, c @ true)
+    m[n:, n:] = pred - np.outer(o.gain, c @ pred) - np.outer(o.gain, (c @ o.g[:, 0]) * o.k)
+    if np.max(np.abs(np.linalg.eigvals(m))) >= 1.0:
+        return math.inf
+    w = np.zeros(2 * n)
+    w[n:] = o.gain * sigma_omega2
+    return float(np.sqrt(solve_discrete_lyapunov(m, np.outer(w, w))[1, 1]))
+
+
+def simulate(o: Oracle, s: DrillstringParams, rock: FrictionParams, dt: float, sigma_omega2: float, seed: int,
+             duration_s: float) -> np.ndarray:
+    """Omega1 [rad/s] at every step of the oracle on the twin's plant device, from the operating point."""
+    plant = PLANT.instance({DrillstringParams: s, FrictionParams: rock,
+                            InitialState: InitialState(o.omega_ref, o.twist, o.omega_ref),
+                            NoiseParams: NoiseParams(sigma_omega2=sigma_omega2, noise_seed=seed)}, dt)
+    i_w1, i_y = PLANT.output_names.index('omega1'), PLANT.output_names.index('omega2_measured')
+    f, g, gain, k = o.f, o.g[:, 0], o.gain, o.k
+    x_hat = np.zeros(f.shape[0])
+    sent = 0.0                               # the command of the step before: what the plant gets now
+    n = int(round(duration_s / dt))
+    omega1 = np.empty(n)
+    for i in range(n):
+        u = -float(k @ x_hat)
+        y = plant.step(i * dt, (o.torque + sent,))
+        if not math.isfinite(y[i_w1]) or abs(y[i_w1]) > 1e3:
+            return omega1[:i]
+        pred = f @ x_hat + g * u
+        x_hat = pred + gain * (y[i_y] - o.omega_ref - pred[2])
+        sent = u
+        omega1[i] = y[i_w1]
+    return omega1
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The oracle's result at one cell: its best design's severity over the noise seeds, and the linear
+    prediction of its Omega1 std."""
+
+    omega_ref_rad_s: float
+    t_d_scale: float
+    friction_slope_n_m_s_rad: float
+    severity_min: float       # best design: least severity over the seeds
+    severity_max: float       # best design: worst severity over the seeds (what it can promise)
+    omega1_std_rad_s: float   # best design: mean over seeds of the simulated std, last LATE_S
+    predicted_std_rad_s: float
+    rho: float
+
+
+def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_hz: float = 100.0,
+          seeds: tuple[int, ...] = (1, 2, 3), duration_s: float = 150.0,
+          s: DrillstringParams = DrillstringParams(), nominal: FrictionParams = FrictionParams()) -> Floor:
+    """The least stick-slip severity (issue 7's metric, last LATE_S of ``duration_s``) of the oracle at
+    one cell: the best of its designs ``RHOS`` by worst seed."""
+    rock = replace(nominal, t_d=nominal.t_d * t_d_scale)
+    dt = 1.0 / rate_hz
+    late = int(round(LATE_S / dt))
+    best: Floor | None = None
+    for rho in RHOS:
+        o = design(s, rock, omega_ref, dt, sigma_omega2, rho)
+        runs = [simulate(o, s, rock, dt, sigma_omega2, seed, duration_s) for seed in seeds]
+        full = all(r.size == int(round(duration_s / dt)) for r in runs)
+        sev = [abs(stick_slip_severity(r[-late:])) if full else math.inf for r in runs]
+        std = float(np.mean([np.std(r[-late:]) for r in runs])) if full else math.inf
+        cand = Floor(omega_ref, t_d_scale, operating_point(s, rock, omega_ref)[0], min(sev), max(sev), std,
+                     predicted_std(o, sigma_omega2), rho)
+        if best is None or cand.severity_max < best.severity_max:
+            best = cand
+    assert best is not None
+    return best
