@@ -30,9 +30,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            *(f'{name} = drill_twin.nodes.twin_runner:device_main' for name in DEVICES),
-            'recorder = drill_twin.nodes.recorder:main',
-            'replay = drill_twin.nodes.replay:main',
+            *(f'{name} = drill_twin.nodes.entry:device_main' for name in DEVICES),
+            'recorder = drill_twin.nodes.entry:recorder_main',
+            'replay = drill_twin.nodes.entry:replay_main',
             'twin = drill_twin.nodes.twin:main',
             'drill-twin = drill_twin.cli:main',
         ],

@@ -10,6 +10,10 @@
        discovery by unicast to 127.0.0.1. drill_twin/dds.py uses this file as it is for its default
        discovery range (LOCALHOST, which it then hands to Fast DDS as SYSTEM_DEFAULT: rmw_fastrtps's own
        LOCALHOST mode adds shared memory back) and drops those parts for any other range.
+     - a participant announces itself every 250 ms (Fast DDS default: 3 s). A participant that started
+       earlier (the launcher's monitor, a recorder, rqt) answers a newcomer only with its next periodic
+       announcement, so the plant waited 0-3 s for its observers to match: four-process start-up measured
+       2.0 s in some runs and 3.7 s in most.
      - heartbeatPeriod 50 ms (Fast DDS default: 3 s): readers acknowledge on heartbeats, so a node's final
        wait for its reliable subscribers' acknowledgements takes ~50 ms instead of seconds;
      - no sample limits on keep-all histories (Fast DDS default: 5000 per writer, after which publish
@@ -33,15 +37,21 @@
   </transport_descriptors>
   <participant profile_name="drill_twin_participant" is_default_profile="true">
     <rtps>
-      <!-- localhost-only -->
       <builtin>
+        <discovery_config>
+          <!-- every 250 ms (Fast DDS default: 3 s); see the top of this file -->
+          <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+        </discovery_config>
+        <!-- localhost-only -->
         <initialPeersList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </initialPeersList>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>
+        <!-- /localhost-only -->
       </builtin>
+      <!-- localhost-only -->
       <defaultUnicastLocatorList>
         <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
       </defaultUnicastLocatorList>

@@ -1,0 +1,35 @@
+"""Entry points of the executables that run one device, or no device at all (recorder, replay).
+
+They choose how the model kernels run before anything imports them. Such a process steps at most one
+device a period, and DDS, not the kernels, sets its pace: the four devices' kernels take about 56 us a
+step as plain Python against 5 us compiled. Loading numba costs each process about 1.4 s of CPU at
+start-up and about 110 MB of memory. So these executables run the kernels as plain Python: the same
+source, and bit for bit the same numbers (tested against the compiled monolithic loop). The composed
+``twin`` executable and every offline command keep numba: there the kernels are the cost.
+``DRILL_TWIN_NO_JIT=0`` in the environment asks for numba here too.
+"""
+from __future__ import annotations
+
+import os
+
+
+def _plain_kernels() -> None:
+    os.environ.setdefault('DRILL_TWIN_NO_JIT', '1')
+
+
+def device_main() -> int:
+    _plain_kernels()
+    from .twin_runner import device_main as main
+    return main()
+
+
+def recorder_main() -> int:
+    _plain_kernels()
+    from .recorder import main
+    return main()
+
+
+def replay_main() -> int:
+    _plain_kernels()
+    from .replay import main
+    return main()
