@@ -63,7 +63,7 @@ def test_every_device_of_the_wiring_is_an_executable():
     from drill_twin.core.wiring import TWIN
     assert TWIN.names == EXECUTABLES
     for exe in EXECUTABLES:
-        assert 'drill_twin.nodes.twin_runner import device_main' in (BIN / exe).read_text()
+        assert 'drill_twin.nodes.entry import device_main' in (BIN / exe).read_text()
 
 
 def _fake_launch_modules(monkeypatch, made):
