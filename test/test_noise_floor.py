@@ -1,38 +1,65 @@
-"""The floor that measurement noise sets (issue 7's goal at low speed): an oracle that knows the rock's
-friction slope, on the twin's plant device, against its own linear prediction and issue 7's 0.1."""
+"""The floor that measurement noise sets (issue 7's goal at low speed): the information bound, computed
+here independently, and an oracle that knows the rock's friction slope, on the twin's plant device."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
+import pytest
+from scipy.linalg import expm, solve_discrete_are
 
 from drill_twin.core.friction import FrictionParams
+from drill_twin.core.observer import string_model
 from drill_twin.core.plant import DrillstringParams
-from drill_twin.study.noise_floor import design, floor, predicted_std
+from drill_twin.study.noise_floor import bound_severity, design, floor, information_bound, predicted_std
 
 SEVERITY_GOAL = 0.1   # issue 7: stick-slip free means severity < 0.1 over the last 50 s
+S = DrillstringParams()
+HARD_ROCK = replace(FrictionParams(), t_d=1.3 * FrictionParams().t_d)
+SLOPE_1_RAD_S = 1.3 * -393.0   # dT_lob/dOmega1 at 1 rad/s (MODEL-NOTES: -393 N m s/rad at nominal T_d)
 
 
-def test_the_oracles_simulated_bit_speed_spread_matches_its_linear_prediction():
-    f = floor(1.0, 1.3)
-    assert math.isfinite(f.predicted_std_rad_s) and f.predicted_std_rad_s > 0.0
-    # a Lyapunov equation on the linear loop against the twin's nonlinear plant with its noise generator
-    assert abs(f.omega1_std_rad_s / f.predicted_std_rad_s - 1.0) < 0.15, f
-    # the friction slope of Eq. (4) at 1 rad/s, 1.3 x T_d (MODEL-NOTES: -393 N m s/rad at nominal T_d)
-    assert abs(f.friction_slope_n_m_s_rad - 1.3 * -393.0) < 2.0, f
+def bound_here(slope: float, sigma: float, dt: float) -> float:
+    """The a-posteriori std of Omega1 of a Kalman filter without process noise on (twist, Omega1, Omega2),
+    measuring Omega2: written out here from the string's equations, not taken from the module."""
+    a_c = np.array([[0.0, -1.0, 1.0], [S.k / S.j1, -(S.c1 + slope) / S.j1, 0.0], [-S.k / S.j2, 0.0, -S.c2 / S.j2]])
+    a = expm(a_c * dt)
+    c, r = np.array([[0.0, 0.0, 1.0]]), np.array([[sigma ** 2]])
+    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, r)
+    return math.sqrt((p - p @ c.T @ c @ p / (c @ p @ c.T + r))[1, 1])
 
 
-def test_no_controller_measuring_the_table_speed_holds_the_goal_at_1_rad_s_on_the_hardest_rock():
-    f = floor(1.0, 1.3, sigma_omega2=0.05, rate_hz=100.0)
-    assert f.severity_min > SEVERITY_GOAL, f      # every seed of the best design, above the goal
+@pytest.fixture(scope='module')
+def hard() -> object:
+    return floor(1.0, 1.3, sigma_omega2=0.05, rate_hz=100.0)
+
+
+def test_the_oracle_reaches_the_information_bound(hard):
+    bound = bound_here(SLOPE_1_RAD_S, 0.05, 0.01)
+    assert abs(hard.bound_std_rad_s / bound - 1.0) < 0.01, (hard, bound)
+    # the twin's nonlinear plant with its noise generator, under the oracle, against the bound
+    assert abs(hard.omega1_std_rad_s / bound - 1.0) < 0.05, (hard, bound)
+    assert abs(hard.predicted_std_rad_s / hard.omega1_std_rad_s - 1.0) < 0.15, hard
+    assert abs(hard.friction_slope_n_m_s_rad - SLOPE_1_RAD_S) < 2.0, hard
+    # the string model the module linearises is the observer's, with the slope in the bit's damping
+    a, _ = string_model(S.j1, S.j2, S.c1 + SLOPE_1_RAD_S, S.c2, S.k, 0.01)
+    assert np.max(np.abs(np.linalg.eigvals(a[:3, :3]))) > 1.0   # the open string at 1 rad/s grows
+
+
+def test_no_controller_measuring_the_table_speed_holds_the_goal_at_1_rad_s_on_the_hardest_rock(hard):
+    assert hard.severity_min > SEVERITY_GOAL, hard            # every seed of the oracle's best design
+    assert hard.bound_severity_median > SEVERITY_GOAL and hard.bound_share_below_goal < 0.05, hard
+    # the bound follows the noise density: half the noise, or the same noise a sample at 1 kHz, is in reach
     halved = floor(1.0, 1.3, sigma_omega2=0.025, rate_hz=100.0)
-    assert halved.severity_max < SEVERITY_GOAL, halved   # half the noise: the goal is within reach
+    assert halved.severity_max < SEVERITY_GOAL, halved
+    fast_sensor = bound_severity(S, HARD_ROCK, 1.0, 0.001, 0.05, windows=50)
+    assert np.median(fast_sensor) < SEVERITY_GOAL and bound_here(SLOPE_1_RAD_S, 0.05, 0.001) < 0.5 * hard.bound_std_rad_s
     fast = floor(10.0, 1.0, sigma_omega2=0.05, rate_hz=100.0)
-    assert fast.severity_max < 0.01, fast        # where friction damps the bit the floor is far below it
+    assert fast.severity_max < 0.01, fast                    # where friction damps the bit the floor is far below
 
 
-def test_the_oracles_loop_is_stable_and_unstable_without_feedback():
-    s, rock = DrillstringParams(), FrictionParams(t_d=650.0)
-    o = design(s, rock, 1.0, 0.01, 0.05)
+def test_the_oracles_loop_is_stable():
+    o = design(S, HARD_ROCK, 1.0, 0.01, 0.05)
     assert math.isfinite(predicted_std(o, 0.05))
-    assert np.max(np.abs(np.linalg.eigvals(o.f[:3, :3]))) > 1.0   # the open string at 1 rad/s grows (Stribeck)
+    assert information_bound(S, HARD_ROCK, 1.0, 0.01, 0.05).shape == (3, 3)

@@ -88,10 +88,11 @@ def test_the_settling_claims_fail_with_their_numbers(report):
 
 
 def test_the_report_says_where_the_goal_is_out_of_reach_and_by_how_much(report):
-    # the oracle's row at 1 rad/s on the hardest rock: its least severity above issue 7's 0.1, and the
-    # sentence that says what that means
-    row = next(line for line in report.splitlines() if line.startswith('| 1.000 | 1.300 |'))
-    low, high = map(float, re.fullmatch(rf'\s*{NUM}–{NUM}\s*', row.split('|')[3]).groups())
-    assert 0.1 < low <= high < 1.0, row
-    assert 'no controller measuring the table speed can meet the goal at this noise' in report
+    # the row at 1 rad/s on the hardest rock: the bound's median severity and the oracle's least one above
+    # issue 7's 0.1, and the sentence that says what that means
+    row = next(line for line in report.splitlines() if line.startswith('| 1.000 | 1.300 |')).split('|')
+    median, share = map(float, re.fullmatch(rf'\s*{NUM}; {NUM} %\s*', row[4]).groups())
+    low, high = map(float, re.fullmatch(rf'\s*{NUM}–{NUM}\s*', row[5]).groups())
+    assert 0.1 < median < 1.0 and share < 5.0 and 0.1 < low <= high < 1.0, row
+    assert 'no controller measuring the table speed with this noise can meet the goal there' in report
     assert '1.000 rad/s on the 1.300 × rock' in report

@@ -54,27 +54,33 @@ def floor_lines(spec: Any, best: list[dict[str, Any]], missed: list[float]) -> l
     from ..study.noise_floor import floor
     if not missed:
         return []
-    lines = [f"- The floor that noise sets (`drill_twin/study/noise_floor.py`): an oracle, the minimum-variance "
-             "controller of the string linearised with the rock's own friction slope, with the exact input and no "
-             f"torque limit, measuring Ω2 with {num(spec.sigma_omega2, 'rad/s')} of noise a sample at "
-             f"{num(spec.rate_hz, 'Hz')}, run on the twin's plant from the steady state (severity over three noise "
-             "seeds, best of three designs):", '',
-             '| Ω_ref [rad/s] | T_d × nominal | oracle severity | best controller\'s severity |', '|---|---|---|---|']
+    density = spec.sigma_omega2 ** 2 / spec.rate_hz
+    lines = [f"- The floor that noise sets (`drill_twin/study/noise_floor.py`), with Ω2 measured with "
+             f"{num(spec.sigma_omega2, 'rad/s')} of white noise a sample at {num(spec.rate_hz, 'Hz')} (a density of "
+             f"{num(density, '(rad/s)²/Hz')}). The bound: the error of the best estimate of Ω1 from Ω2, on the "
+             "string linearised with the rock's own friction slope, is independent of everything measured, so no "
+             "controller gets the std of Ω1 below it; its severity is taken over 1000 windows of 50 s. The oracle: "
+             "the minimum-variance controller on that linearisation, with the exact input and no torque limit, "
+             "run on the twin's plant (three noise seeds, best of three designs).", '',
+             '| Ω_ref [rad/s] | T_d × nominal | bound: Ω1 std [rad/s] | bound: severity (median; windows < 0.1) '
+             '| oracle severity | best controller\'s severity |', '|---|---|---|---|---|---|']
     out_of_reach = []
     scales = sorted({1.0, max(spec.t_d_scale)} & set(spec.t_d_scale)) or [max(spec.t_d_scale)]
     for w in missed[:3]:
         for scale in scales:   # the nominal rock and the hardest
             f = floor(w, scale, spec.sigma_omega2, spec.rate_hz, duration_s=spec.duration_s)
             mine = [r['severity'] for r in best if r['omega_ref_rad_s'] == w and r['t_d_scale'] == scale]
-            lines.append(f"| {num(w)} | {num(scale)} | {num(f.severity_min)}–{num(f.severity_max)} | "
+            lines.append(f"| {num(w)} | {num(scale)} | {num(f.bound_std_rad_s)} | {num(f.bound_severity_median)}; "
+                         f"{num(100.0 * f.bound_share_below_goal, '%')} | {num(f.severity_min)}–{num(f.severity_max)} | "
                          f"{num(mine[0]) if mine else '–'} |")
-            if f.severity_min >= SEVERITY_MAX:
+            if f.severity_min >= SEVERITY_MAX and f.bound_share_below_goal < 0.05:
                 out_of_reach.append(f'{num(w)} rad/s on the {num(scale)} × rock')
-    lines += ['', '  ' + (f"Where the oracle stays above {num(SEVERITY_MAX)} ({', '.join(out_of_reach)}), no "
-                          "controller measuring the table speed can meet the goal at this noise: the goal is out "
-                          "of reach there, not merely unmet." if out_of_reach else
-                          f"The oracle gets below {num(SEVERITY_MAX)} in these cells: the goal is within reach of "
-                          "a better estimator.")]
+    lines += ['', '  ' + (f"Where both stay above {num(SEVERITY_MAX)} ({', '.join(out_of_reach)}), no controller "
+                          "measuring the table speed with this noise can meet the goal there with the bit at Ω_ref, "
+                          "except by chance in under 5 % of 50 s windows: out of reach, not merely unmet. "
+                          "The bound follows the noise density: the same noise a sample at a faster rate is less." if
+                          out_of_reach else f"The oracle gets below {num(SEVERITY_MAX)} in these cells: the goal "
+                          "is within reach of a better estimator.")]
     return lines
 
 

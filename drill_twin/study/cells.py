@@ -4,8 +4,9 @@ Metrics, over a run of duration T (each column's unit in its name):
 
 - ``severity``: stick-slip severity (max - min) / (2 mean) of Omega1 over the last 50 s;
 - ``stuck_fraction``: share of the last 50 s with |Omega1| < 0.1 rad/s;
-- ``min_omega1_late_rad_s``: lowest Omega1 over the last 50 s;
-- ``stick_slip_free``: min_omega1_late >= 0.1 rad/s and severity < 0.1 (issue 7's criterion);
+- ``min_omega1_late_rad_s``, ``mean_omega1_late_rad_s``: lowest and mean Omega1 over the last 50 s;
+- ``stick_slip_free``: min_omega1_late >= 0.1 rad/s and severity < 0.1 (issue 7's criterion), at the
+  setpoint: the late mean within TRACKING (5 %) of Omega_ref (a bit held calm at another speed is not free);
 - ``settling_time_s``: time until Omega1 last leaves Omega_ref +- 5 %; nan = not settled (outside the band
   in the last second);
 - ``peak_t2_n_m``: largest |T2| applied to the table;
@@ -33,6 +34,7 @@ from .spec import FAIR, Cell, StudySpec
 LATE_S = 50.0          # [s] the window of the stick-slip metrics: the run's last 50 s
 ESTIMATE_AFTER_S = 10.0
 SEVERITY_MAX = 0.1
+TRACKING = 0.05      # the late mean of Omega1 within 5 % of Omega_ref
 NOMINAL = FrictionParams()
 
 
@@ -61,6 +63,7 @@ def metrics(run: Any, omega_ref: float, torque_limits: tuple[float, float] = (-m
     after = t >= ESTIMATE_AFTER_S
     severity = stick_slip_severity(w[late])
     lowest = float(np.min(w[late]))
+    mean = float(np.mean(w[late]))
     w_err = _rms(run.omega1_hat[after] - w[after])
     t_err = _rms(run.t_lob_hat[after] - run.t_lob[after])
     mean_t_lob = float(np.mean(np.abs(run.t_lob[after]))) if after.any() else math.nan
@@ -68,7 +71,9 @@ def metrics(run: Any, omega_ref: float, torque_limits: tuple[float, float] = (-m
         'severity': severity,
         'stuck_fraction': stuck_fraction(w[late]),
         'min_omega1_late_rad_s': lowest,
-        'stick_slip_free': bool(lowest >= STUCK_SPEED and math.isfinite(severity) and abs(severity) < SEVERITY_MAX),
+        'mean_omega1_late_rad_s': mean,
+        'stick_slip_free': bool(lowest >= STUCK_SPEED and math.isfinite(severity) and abs(severity) < SEVERITY_MAX
+                                and abs(mean - omega_ref) <= TRACKING * abs(omega_ref)),
         'settling_time_s': settling_time(t, w, omega_ref, 0.05, t[0]),
         'peak_t2_n_m': float(np.max(np.abs(run.t2_applied))),
         't2_at_limit_fraction': float(np.mean((run.t2_command[late] <= torque_limits[0])
@@ -80,8 +85,8 @@ def metrics(run: Any, omega_ref: float, torque_limits: tuple[float, float] = (-m
     }
 
 
-METRICS = ('severity', 'stuck_fraction', 'min_omega1_late_rad_s', 'stick_slip_free', 'settling_time_s',
-           'peak_t2_n_m', 't2_at_limit_fraction', 'omega1_hat_rms_error_rad_s', 'omega1_hat_rms_error_pct',
+METRICS = ('severity', 'stuck_fraction', 'min_omega1_late_rad_s', 'mean_omega1_late_rad_s', 'stick_slip_free',
+           'settling_time_s', 'peak_t2_n_m', 't2_at_limit_fraction', 'omega1_hat_rms_error_rad_s', 'omega1_hat_rms_error_pct',
            't_lob_hat_rms_error_n_m', 't_lob_hat_rms_error_pct')
 AXES = ('omega_ref_rad_s', 't_d_scale', 't_d_n_m', 'controller', 'compensator', 'friction_model_scale', 'noise')
 

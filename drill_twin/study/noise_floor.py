@@ -1,13 +1,19 @@
-"""The stick-slip floor that measurement noise sets: the least severity any controller measuring the
-table speed can reach at an operating point, found with an oracle.
+"""The stick-slip floor that measurement noise sets at an operating point: how calm any controller that
+measures the table speed can hold the bit.
 
-The oracle is the minimum-variance controller (LQG with nearly free torque) of the string linearised
-at the operating point with the ROCK's own friction slope and torque on bit, knowledge no rig has.
-It has the exact model, the exact input (its own command, one step late), and no torque limit. It
-measures the table speed with white noise of ``sigma_omega2`` per sample at the twin's rate. It runs
-on the twin's plant device, so the integrator, the friction curve and the noise generator are the
-twin's own. Whatever the oracle cannot hold, no surface-only controller can hold. A cell where its
-severity exceeds issue 7's 0.1 is out of reach at that noise.
+- The information bound (:func:`information_bound`). Take the best estimate of the bit speed from the
+  noisy table speed, on the string linearised with the rock's own friction slope and nothing else
+  unknown. Omega1 is that estimate plus an error independent of everything measured, so no controller,
+  linear or not, holds the variance of Omega1 below the error's. :func:`bound_severity` gives issue 7's
+  severity of that error alone over many 50 s windows. The bound depends on the noise density
+  sigma^2 dt, not on sigma alone: the same sigma a sample at a faster rate is less noise.
+- The oracle (:func:`design`, :func:`simulate`). It is the minimum-variance controller (LQG with nearly
+  free torque) on that linearisation, knowledge no rig has. It has the exact input (its own command, one
+  step late) and no torque limit. It runs on the twin's plant device: the twin's integrator, friction
+  curve and noise generator (white, ``sigma_omega2`` a sample at the twin's rate, as in the studies).
+
+Where the oracle reaches the bound and both stay above issue 7's 0.1, the goal is out of reach at that
+noise for any surface-only controller.
 
 Units: SI (rad, rad/s, N m, s); ``rho`` weighs torque [1/(N m)^2] against the bit speed [s^2/rad^2].
 """
@@ -25,6 +31,7 @@ from ..core.observer import string_model
 from ..core.plant import PLANT, DrillstringParams, InitialState
 from .cells import LATE_S
 
+GOAL = 0.1                   # issue 7: severity below this over the last LATE_S
 RHOS = (1e-10, 1e-9, 1e-8)   # the oracle's designs: torque weights from nearly free to cheap
 BIAS_RATE = 0.01             # [N m/s^0.5] random walk the oracle allows its T_lob (it knows T_lob exactly)
 
@@ -119,6 +126,39 @@ def simulate(o: Oracle, s: DrillstringParams, rock: FrictionParams, dt: float, s
     return omega1
 
 
+def information_bound(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float,
+                      sigma_omega2: float) -> np.ndarray:
+    """The steady-state error covariance [(rad, rad/s, rad/s)^2] of the best estimate of (twist, Omega1,
+    Omega2) from the table speed measured with ``sigma_omega2`` a sample, on the string linearised with the
+    rock's slope and no other uncertainty (a Kalman filter without process noise). Omega1 = its estimate
+    + this error, the error independent of everything measured: no controller, linear or not, gets the
+    variance of Omega1 below element [1, 1]."""
+    from scipy.linalg import solve_discrete_are
+    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
+    a, c, r = a[:3, :3], np.array([[0.0, 0.0, 1.0]]), np.array([[sigma_omega2 ** 2]])
+    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, r)              # before the measurement
+    return p - p @ c.T @ c @ p / ((c @ p @ c.T)[0, 0] + r[0, 0])          # after it
+
+
+def bound_severity(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
+                   windows: int = 1000, seed: int = 0) -> np.ndarray:
+    """Issue 7's severity of the bound's error alone over ``windows`` independent LATE_S windows: the
+    filter's a-posteriori error e_k+1 = (I - L c)(A e_k) - L v_k+1, started in its steady state."""
+    from scipy.linalg import solve_discrete_are
+    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
+    a, c, r = a[:3, :3], np.array([[0.0, 0.0, 1.0]]), sigma_omega2 ** 2
+    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, np.array([[r]]))
+    gain = p[:, 2] / (p[2, 2] + r)
+    m = (np.eye(3) - np.outer(gain, c[0])) @ a
+    rng = np.random.default_rng(seed)
+    e = rng.multivariate_normal(np.zeros(3), information_bound(s, rock, omega_ref, dt, sigma_omega2), windows)
+    lo = hi = e[:, 1].copy()
+    for _ in range(int(round(LATE_S / dt)) - 1):
+        e = e @ m.T - np.outer(rng.standard_normal(windows) * sigma_omega2, gain)
+        lo, hi = np.minimum(lo, e[:, 1]), np.maximum(hi, e[:, 1])
+    return (hi - lo) / (2.0 * omega_ref)
+
+
 @dataclass(frozen=True)
 class Floor:
     """The oracle's result at one cell: its best design's severity over the noise seeds, and the linear
@@ -131,6 +171,9 @@ class Floor:
     severity_max: float       # best design: worst severity over the seeds (what it can promise)
     omega1_std_rad_s: float   # best design: mean over seeds of the simulated std, last LATE_S
     predicted_std_rad_s: float
+    bound_std_rad_s: float    # the information bound: no controller gets the std of Omega1 below it
+    bound_severity_median: float      # severity of the bound's error alone, over 1000 windows
+    bound_share_below_goal: float     # ... the share of those windows below GOAL
     rho: float
 
 
@@ -142,6 +185,9 @@ def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_h
     rock = replace(nominal, t_d=nominal.t_d * t_d_scale)
     dt = 1.0 / rate_hz
     late = int(round(LATE_S / dt))
+    bound = float(np.sqrt(information_bound(s, rock, omega_ref, dt, sigma_omega2)[1, 1]))
+    windows = bound_severity(s, rock, omega_ref, dt, sigma_omega2)
+    spread = (float(np.median(windows)), float(np.mean(windows < GOAL)))
     best: Floor | None = None
     for rho in RHOS:
         o = design(s, rock, omega_ref, dt, sigma_omega2, rho)
@@ -150,7 +196,7 @@ def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_h
         sev = [abs(stick_slip_severity(r[-late:])) if full else math.inf for r in runs]
         std = float(np.mean([np.std(r[-late:]) for r in runs])) if full else math.inf
         cand = Floor(omega_ref, t_d_scale, operating_point(s, rock, omega_ref)[0], min(sev), max(sev), std,
-                     predicted_std(o, sigma_omega2), rho)
+                     predicted_std(o, sigma_omega2), bound, *spread, rho)
         if best is None or cand.severity_max < best.severity_max:
             best = cand
     assert best is not None
