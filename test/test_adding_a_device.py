@@ -84,6 +84,13 @@ def test_realtime_phases_put_every_device_after_its_inputs_publishers():
     # the new device reads the plant only, and the controller now reads it too: fifths of the period
     assert {n: WIRING.realtime_phase(n) for n in WIRING.names} == {
         'plant': 0.0, 'friction_compensator': 0.2, 'bit_speed_filter': 0.2, 'controller': 0.4, 'top_drive': 0.6}
+    # a device that waits its grace for a late input still publishes before any subscriber of its outputs ticks
+    for wiring in (TWIN, WIRING):
+        for topic in wiring.topics:
+            if topic.publisher in wiring.names:
+                for reader in wiring.subscribers(topic):
+                    gap = (wiring.realtime_phase(reader) - wiring.realtime_phase(topic.publisher)) % 1.0 or 1.0
+                    assert 0.0 < wiring.realtime_grace < gap, (topic.name, reader)
 
 
 def test_monolithic_loop_runs_the_new_device():

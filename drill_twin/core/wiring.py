@@ -127,6 +127,13 @@ class Wiring:
         return of(name, ()) / len(self.names)
 
     @property
+    def realtime_grace(self) -> float:
+        """How long past its tick, as a fraction of the period, a realtime device waits for an input's
+        late sample before holding the input: half the gap between two phases, so that its output still
+        comes before the next device's tick."""
+        return 0.5 / len(self.names)
+
+    @property
     def signals(self) -> tuple[str, ...]:
         """Every device output, in table order: the columns of a monolithic trajectory."""
         return tuple(s for n in self.names for s in self.devices[n].output_names)

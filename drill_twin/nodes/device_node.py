@@ -36,6 +36,7 @@ class DeviceNode(TwinNode):
         device = wiring.devices[name]
         self.is_clock_source = name == wiring.clock_source
         self.phase = wiring.realtime_phase(name)   # realtime: where in the period it ticks
+        self.grace = wiring.realtime_grace         # realtime: how long it waits for a late input
         super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())), **kwargs)
         self.device = device
         self.state = device.instance(self.binding.records, self.timing.dt)

@@ -7,8 +7,11 @@ source publishes step K at its deadline, stamped so; a follower publishes the cl
 step + 1 (due at the next grid point). A lag up to MAX_CATCH_UP_S is caught up tick by tick (the mean
 rate stays ``rate_hz``); a longer one counts an overrun and restarts the clock (a follower on the
 grid again; the clock source goes on step by step, its stamps then trailing ROS time). A tick uses the
-newest sample of every input; an input that brought none since the last tick is held and counted
-(``~/input_misses`` and a throttled warning); one never heard is not, during ``startup_timeout_s``.
+newest sample of every input. A tick on time whose input has brought no sample since the last tick
+waits for it up to ``grace`` of the period (from the wiring: half the gap between phases, so the output
+still comes before the next device's tick): most late samples came within a millisecond. An input
+still without one is held and counted (``~/input_misses`` and a throttled warning); one never heard is
+not, during ``startup_timeout_s``.
 """
 from __future__ import annotations
 
@@ -55,6 +58,9 @@ class RealtimeStepping:
         period = self.period_ns * 1e-9
         now = time.monotonic()
         due = self._t0 + (self._ticks + 1) * period
+        grace_end = due + self.grace * period
+        if due <= now < grace_end and self._awaiting_a_sample():
+            return grace_end - now   # a message wakes the spin earlier
         if now >= due:
             if now - due > MAX_CATCH_UP_S:   # far behind: re-anchor rather than burst
                 self.overruns += 1
@@ -72,6 +78,10 @@ class RealtimeStepping:
             self._realtime_tick(catching_up=now - due > max(2 * period, CATCH_UP_S))
             due = self._t0 + (self._ticks + 1) * period
         return max(0.0, due - time.monotonic())
+
+    def _awaiting_a_sample(self) -> bool:
+        """Has an input that is neither dead nor unheard brought no sample since the last tick?"""
+        return any(p.newest is not None and not p.dead and p.newest_step <= p.used_step for p in self.inputs)
 
     def setup_run_start(self) -> None:
         """The clock source publishes the run's step 0 (ROS time) once, latched, on run_start; every

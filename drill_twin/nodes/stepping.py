@@ -218,6 +218,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     shared_gate: Callable[[], bool] | None = None   # composed: every node waits for the plant's gate
     is_clock_source = False   # its samples set everyone's time base
     phase = 0.0               # realtime: where in the period this node ticks (a fraction)
+    grace = 0.0               # realtime: how long past its tick it waits for a late input (a fraction)
 
     @property
     def window_steps(self) -> int:
