@@ -59,6 +59,8 @@ def operating_point(s: DrillstringParams, rock: FrictionParams, omega_ref: float
 
 def design(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
            rho: float = 1e-9) -> Oracle:
+    """The oracle at ``omega_ref`` on ``rock``: a steady-state Kalman filter on Omega2 measured with
+    ``sigma_omega2`` a sample, and LQR on Omega1 alone with torque weight ``rho``, sample time ``dt``."""
     from scipy.linalg import solve_discrete_are
     slope, twist, torque = operating_point(s, rock, omega_ref)
     a, b = string_model(s.j1, s.j2, s.c1 + slope, s.c2, s.k, dt)
@@ -126,32 +128,36 @@ def simulate(o: Oracle, s: DrillstringParams, rock: FrictionParams, dt: float, s
     return omega1
 
 
+def _bound_filter(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float,
+                  sigma_omega2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, Kalman gain, a-posteriori error covariance) of the filter without process noise on
+    (twist, Omega1, Omega2), measuring Omega2, on the string linearised with the rock's slope."""
+    from scipy.linalg import solve_discrete_are
+    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
+    a, r = a[:3, :3], sigma_omega2 ** 2
+    c = np.array([[0.0, 0.0, 1.0]])
+    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, np.array([[r]]))   # before the measurement
+    gain = p[:, 2] / (p[2, 2] + r)
+    return a, gain, p - np.outer(gain, p[2, :])                            # after it
+
+
 def information_bound(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float,
                       sigma_omega2: float) -> np.ndarray:
     """The steady-state error covariance [(rad, rad/s, rad/s)^2] of the best estimate of (twist, Omega1,
     Omega2) from the table speed measured with ``sigma_omega2`` a sample, on the string linearised with the
-    rock's slope and no other uncertainty (a Kalman filter without process noise). Omega1 = its estimate
-    + this error, the error independent of everything measured: no controller, linear or not, gets the
-    variance of Omega1 below element [1, 1]."""
-    from scipy.linalg import solve_discrete_are
-    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
-    a, c, r = a[:3, :3], np.array([[0.0, 0.0, 1.0]]), np.array([[sigma_omega2 ** 2]])
-    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, r)              # before the measurement
-    return p - p @ c.T @ c @ p / ((c @ p @ c.T)[0, 0] + r[0, 0])          # after it
+    rock's slope and no other uncertainty. Omega1 = its estimate + this error, the error independent of
+    everything measured: no controller, linear or not, gets the variance of Omega1 below element [1, 1]."""
+    return _bound_filter(s, rock, omega_ref, dt, sigma_omega2)[2]
 
 
 def bound_severity(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
                    windows: int = 1000, seed: int = 0) -> np.ndarray:
     """Issue 7's severity of the bound's error alone over ``windows`` independent LATE_S windows: the
     filter's a-posteriori error e_k+1 = (I - L c)(A e_k) - L v_k+1, started in its steady state."""
-    from scipy.linalg import solve_discrete_are
-    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
-    a, c, r = a[:3, :3], np.array([[0.0, 0.0, 1.0]]), sigma_omega2 ** 2
-    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, np.array([[r]]))
-    gain = p[:, 2] / (p[2, 2] + r)
-    m = (np.eye(3) - np.outer(gain, c[0])) @ a
+    a, gain, p = _bound_filter(s, rock, omega_ref, dt, sigma_omega2)
+    m = a - np.outer(gain, a[2, :])
     rng = np.random.default_rng(seed)
-    e = rng.multivariate_normal(np.zeros(3), information_bound(s, rock, omega_ref, dt, sigma_omega2), windows)
+    e = rng.multivariate_normal(np.zeros(3), p, windows)
     lo = hi = e[:, 1].copy()
     for _ in range(int(round(LATE_S / dt)) - 1):
         e = e @ m.T - np.outer(rng.standard_normal(windows) * sigma_omega2, gain)
