@@ -51,9 +51,8 @@ class RunResult:
 def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
     """The command that starts one node, as ``ros2 run drill_twin <node>`` would."""
     exe = Path(sys.executable).with_name(node)
-    module = 'twin_runner' if node in TWIN.names else node
-    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', f'drill_twin.nodes.{module}'] + \
-        ([node] if node in TWIN.names else [])
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', 'drill_twin.nodes.twin' if node == 'twin' else
+                                           'drill_twin.nodes.entry', *(() if node == 'twin' else (node,))]
     return cmd + ['--ros-args', '--params-file', str(params_file), '-r', f'__ns:=/{namespace}']
 
 
@@ -73,7 +72,7 @@ def node_name_of(argv: list[str]) -> str | None:
             return Path(arg).name
     if len(argv) > 2 and argv[1] == '-m' and argv[2].startswith('drill_twin.nodes.'):
         module = argv[2].rsplit('.', 1)[1]
-        return argv[3] if module == 'twin_runner' and len(argv) > 3 and argv[3] in TWIN.names else \
+        return argv[3] if module in ('entry', 'twin_runner') and len(argv) > 3 and argv[3] in known else \
             (module if module in known else None)
     return None
 

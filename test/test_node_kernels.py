@@ -12,12 +12,13 @@ from pathlib import Path
 from conftest import BIN
 
 
-def _numba_loaded_in_running_plant(context, env_extra: dict[str, str], tmp_path: Path) -> bool:
+def _numba_loaded_in_running_plant(context, env_extra: dict[str, str], tmp_path: Path,
+                                   command: list[str] | None = None) -> bool:
     import rclpy
     env = {k: v for k, v in os.environ.items() if k != 'DRILL_TWIN_NO_JIT'}
     env.update(env_extra)
     log = (tmp_path / 'plant.log').open('w')
-    p = subprocess.Popen([str(BIN / 'plant')], stdout=log, stderr=subprocess.STDOUT, env=env)
+    p = subprocess.Popen(command or [str(BIN / 'plant')], stdout=log, stderr=subprocess.STDOUT, env=env)
     try:
         node = rclpy.create_node('probe', context=context)
         end = time.monotonic() + 60.0
@@ -39,3 +40,12 @@ def test_the_plant_executable_runs_without_numba(rclpy_context, tmp_path):
 
 def test_drill_twin_no_jit_0_brings_numba_back(rclpy_context, tmp_path):
     assert _numba_loaded_in_running_plant(rclpy_context, {'DRILL_TWIN_NO_JIT': '0'}, tmp_path)
+
+
+def test_the_launchers_fallback_without_installed_executables_runs_without_numba_too(rclpy_context, tmp_path,
+                                                                                  monkeypatch):
+    from drill_twin import launcher
+    monkeypatch.setattr(launcher.sys, 'executable', str(tmp_path / 'bin' / 'python'))   # no executables beside it
+    argv = launcher.node_command('plant', tmp_path / 'p.yaml', 'drill')
+    assert argv[1:4] == ['-m', 'drill_twin.nodes.entry', 'plant'] and launcher.node_name_of(argv) == 'plant'
+    assert not _numba_loaded_in_running_plant(rclpy_context, {}, tmp_path, [str(BIN / 'python'), *argv[1:4]])

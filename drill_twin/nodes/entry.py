@@ -11,6 +11,7 @@ source, and bit for bit the same numbers (tested against the compiled monolithic
 from __future__ import annotations
 
 import os
+import sys
 
 
 def _plain_kernels() -> None:
@@ -33,3 +34,20 @@ def replay_main() -> int:
     _plain_kernels()
     from .replay import main
     return main()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m drill_twin.nodes.entry NODE [--ros-args ...]``: what the executable NODE runs (the
+    launcher's way when the executables are not installed)."""
+    argv = list(sys.argv if argv is None else argv)
+    name = argv[1] if len(argv) > 1 else ''
+    _plain_kernels()
+    if name in ('recorder', 'replay'):
+        sys.argv = [name, *argv[2:]]
+        return recorder_main() if name == 'recorder' else replay_main()
+    from .twin_runner import device_main as run_device
+    return run_device(argv)   # a device's name as the first argument, or an error naming the devices
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,6 +1,7 @@
 """Run device nodes of the twin in this process: one (``ros2 run drill_twin plant``: every device's
 executable is :func:`device_main`) or all of them composed (``ros2 run drill_twin twin``), on the
-one node runtime. ``python -m drill_twin.nodes.twin_runner plant --ros-args ...`` runs one too."""
+one node runtime. ``python -m drill_twin.nodes.entry plant --ros-args ...`` runs one as the executable
+does (``-m drill_twin.nodes.twin_runner plant`` too, but with numba: see :mod:`drill_twin.nodes.entry`)."""
 from __future__ import annotations
 
 import gc
