@@ -10,10 +10,12 @@
        discovery by unicast to 127.0.0.1. drill_twin/dds.py uses this file as it is for its default
        discovery range (LOCALHOST, which it then hands to Fast DDS as SYSTEM_DEFAULT: rmw_fastrtps's own
        LOCALHOST mode adds shared memory back) and drops those parts for any other range.
-     - a participant announces itself every 250 ms (Fast DDS default: 3 s). A participant that started
-       earlier (the launcher's monitor, a recorder, rqt) answers a newcomer only with its next periodic
-       announcement, so the plant waited 0-3 s for its observers to match: four-process start-up measured
-       2.0 s in some runs and 3.7 s in most.
+     - a participant announces itself every 250 ms (Fast DDS default: 3 s). With the default, the plant
+       waited 0-3 s longer for its subscribers to match in most four-process start-ups: 3.7-4.0 s to
+       step 1 against 1.4-1.5 s, a copy of this file with 3 s tried beside it. Two participants alone
+       match within 0.2 s either way; the exact cause among the six was not isolated. Cost: each
+       participant sends its ~470-byte announcement to the 64 loopback ports 4 times a second (10 idle
+       participants measured 3.5 % of a core, against 0.13 % at 3 s).
      - heartbeatPeriod 50 ms (Fast DDS default: 3 s): readers acknowledge on heartbeats, so a node's final
        wait for its reliable subscribers' acknowledgements takes ~50 ms instead of seconds;
      - no sample limits on keep-all histories (Fast DDS default: 5000 per writer, after which publish

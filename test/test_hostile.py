@@ -317,9 +317,10 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
 
 
 @pytest.mark.parametrize('victim', ['plant', 'top_drive', 'controller'])
-def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domain, victim):
-    """Realtime: SIGSTOP one node for 1.5 s (150 steps, beyond the 1 s stamp window), then SIGCONT.
-    Its subscribers declare it dead, then alive again, and the twin runs on: its samples keep coming."""
+def test_a_node_stopped_for_2_5_s_in_realtime_is_dead_then_alive_again(ros_domain, victim):
+    """Realtime: SIGSTOP one node for 2.5 s (250 steps: beyond the 1 s stamp window and the 1 s of
+    history its readers keep), then SIGCONT. Its subscribers declare it dead, then alive again, the twin
+    runs on (its samples keep coming), and it takes its own inputs again."""
     import subprocess
 
     import rclpy
@@ -348,7 +349,7 @@ def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domai
             node.destroy_node()
             raise AssertionError(f'{victim} published {started} in 60 s before any stop')
         procs[victim].send_signal(signal.SIGSTOP)
-        time.sleep(1.5)
+        time.sleep(2.5)
         procs[victim].send_signal(signal.SIGCONT)
         resumed = time.monotonic()
         while time.monotonic() < resumed + 3.0:
@@ -368,6 +369,9 @@ def test_a_node_stopped_for_1_5_s_in_realtime_is_dead_then_alive_again(ros_domai
         text = outs[name]
         assert 'is dead' in text and 'is alive again' in text, (name, text[-2000:])
         assert text.rindex('is alive again') > text.rindex('is dead'), (name, text[-2000:])
+    # the victim itself takes its inputs again: its own step was stale by more than the stamp window
+    mine = outs[victim]
+    assert 'is dead' not in mine or mine.rindex('is alive again') > mine.rindex('is dead'), mine[-2000:]
 
 
 def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_parameters(tmp_path, ros_domain):

@@ -44,8 +44,9 @@ def test_lockstep_four_processes_reproduce_the_monolithic_loop(tmp_path, ros_dom
     ref = run_monolithic(twin_config(with_timing(records, duration_s=seconds)))
     # joint_states: position [phi2, phi1], velocity [Omega2, Omega1], effort [T2, T_lob]
     mono = np.column_stack([ref.phi2, ref.phi1, ref.omega2, ref.omega1, ref.t2_applied, ref.t_lob])
-    assert np.abs(first.samples[:, 4] - ref.omega1).max() <= 1e-9
-    assert np.abs(first.samples[:, 1:] - mono).max() <= 1e-9
+    # bit for bit: the nodes run the kernels as plain Python (drill_twin.nodes.entry), the loop compiled
+    np.testing.assert_array_equal(first.samples[:, 4], ref.omega1)
+    np.testing.assert_array_equal(first.samples[:, 1:], mono)
     if rate_hz == 100.0:
         assert ref.omega1[ref.t > 4.0].min() < 0.1     # the run went through the stiff region
         _, _, second = launch(tmp_path, body, 'second')

@@ -135,9 +135,12 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         window = self.window_steps
 
         def ok(k: int) -> bool:
-            if port.newest is None:   # a first sample: near ROS time now, or within this run (a peer started earlier)
-                return abs(k - time.time_ns() // self.period_ns) <= window or (
-                    self.origin_step is not None and k >= self.origin_step)
+            # near ROS time now (also after this node stalled longer than the window: its own step is then
+            # stale), or near its own step (the clock source's stamps trail ROS time after an overrun)
+            if abs(k - time.time_ns() // self.period_ns) <= window:
+                return True
+            if port.newest is None:   # a first sample: within this run (a peer started earlier)
+                return self.origin_step is not None and k >= self.origin_step
             return abs(k - (self.step - 1)) <= window
         return ok
 
