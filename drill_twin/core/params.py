@@ -52,8 +52,9 @@ class TimingParams:
                         "twin's own (your observer nodes; the launcher adds 1 for its recorder), so that "
                         'observers see a run from its first sample',
                         'chosen', min=0, max=1000)
-    stamp_window_s: float = param(1.0, 's', "realtime: an input stamped further than this from the node's own "
-                                  'step is refused (and counted on /diagnostics)', 'chosen', min=0.0, max=3600.0)
+    stamp_window_s: float = param(1.0, 's', "realtime: an input stamped further than this from both the node's "
+                                  'own step and ROS time now is refused (and counted on /diagnostics)', 'chosen',
+                                  min=0.0, max=3600.0)
     dead_after_steps: int = param(5, '-', 'realtime: an input without a fresh sample for this many steps is dead '
                                   '(reported; the top drive ramps its torque to zero)', 'chosen', min=1, max=100000)
     ack_timeout_s: float = param(30.0, 's', 'end of a run: longest wait for every reliable subscriber to acknowledge '
