@@ -51,8 +51,8 @@ class RunResult:
 def node_command(node: str, params_file: Path, namespace: str) -> list[str]:
     """The command that starts one node, as ``ros2 run drill_twin <node>`` would."""
     exe = Path(sys.executable).with_name(node)
-    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', 'drill_twin.nodes.twin' if node == 'twin' else
-                                           'drill_twin.nodes.entry', *(() if node == 'twin' else (node,))]
+    module = ['drill_twin.nodes.twin'] if node == 'twin' else ['drill_twin.nodes.entry', node]
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', *module]
     return cmd + ['--ros-args', '--params-file', str(params_file), '-r', f'__ns:=/{namespace}']
 
 

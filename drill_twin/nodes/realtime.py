@@ -102,7 +102,7 @@ class RealtimeStepping:
     def _on_run_start(self, msg) -> None:
         stamp = msg.sec * 1_000_000_000 + msg.nanosec
         if stamp < 0 or stamp % self.period_ns or \
-                stamp // self.period_ns > time.time_ns() // self.period_ns + self.window_steps:
+                stamp // self.period_ns > self.grid_step_now() + self.window_steps:
             topic = self.resolve_topic_name(RUN_START)
             self.door_counts[(topic, 'stamp')] += 1
             self.get_logger().warning(f'input refused: {topic}: {msg.sec} s {msg.nanosec} ns is not a step of the '

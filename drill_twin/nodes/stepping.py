@@ -137,7 +137,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         def ok(k: int) -> bool:
             # near ROS time now (also after this node stalled longer than the window: its own step is then
             # stale), or near its own step (the clock source's stamps trail ROS time after an overrun)
-            if abs(k - time.time_ns() // self.period_ns) <= window:
+            if abs(k - self.grid_step_now()) <= window:
                 return True
             if port.newest is None:   # a first sample: within this run (a peer started earlier)
                 return self.origin_step is not None and k >= self.origin_step
@@ -211,10 +211,10 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         if self.lockstep:
             first = 0
         elif self.is_clock_source:   # realtime: the run's step 0 is now, on the ROS-time grid
-            first = self.origin_step = time.time_ns() // self.period_ns
+            first = self.origin_step = self.grid_step_now()
             self.publish_run_start()
         else:   # before the run (an initial output stamped inside it would pass for a computed step)
-            first = self.origin_step if self.origin_step is not None else time.time_ns() // self.period_ns
+            first = self.origin_step if self.origin_step is not None else self.grid_step_now()
         self.publish_step(first, None)
         self.step = first + 1
 
@@ -222,6 +222,10 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     is_clock_source = False   # its samples set everyone's time base
     phase = 0.0               # realtime: where in the period this node ticks (a fraction)
     grace = 0.0               # realtime: how long past its tick it waits for a late input (a fraction)
+
+    def grid_step_now(self) -> int:
+        """Realtime: the step of the ROS-time grid (K / rate_hz s since 1970) that passed last."""
+        return time.time_ns() // self.period_ns
 
     @property
     def window_steps(self) -> int:
