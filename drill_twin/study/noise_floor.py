@@ -29,9 +29,8 @@ from ..core.friction import FrictionParams, t_lob, t_lob_slope
 from ..core.noise import NoiseParams
 from ..core.observer import string_model
 from ..core.plant import PLANT, DrillstringParams, InitialState
-from .cells import LATE_S
+from .cells import LATE_S, SEVERITY_MAX
 
-GOAL = 0.1                   # issue 7: severity below this over the last LATE_S
 RHOS = (1e-10, 1e-9, 1e-8)   # the oracle's designs: torque weights from nearly free to cheap
 BIAS_RATE = 0.01             # [N m/s^0.5] random walk the oracle allows its T_lob (it knows T_lob exactly)
 
@@ -179,7 +178,7 @@ class Floor:
     predicted_std_rad_s: float
     bound_std_rad_s: float    # the information bound: no controller gets the std of Omega1 below it
     bound_severity_median: float      # severity of the bound's error alone, over 1000 windows
-    bound_share_below_goal: float     # ... the share of those windows below GOAL
+    bound_share_below_goal: float     # ... the share of those windows below SEVERITY_MAX (issue 7's goal)
     rho: float
 
 
@@ -193,7 +192,7 @@ def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_h
     late = int(round(LATE_S / dt))
     bound = float(np.sqrt(information_bound(s, rock, omega_ref, dt, sigma_omega2)[1, 1]))
     windows = bound_severity(s, rock, omega_ref, dt, sigma_omega2)
-    spread = (float(np.median(windows)), float(np.mean(windows < GOAL)))
+    spread = (float(np.median(windows)), float(np.mean(windows < SEVERITY_MAX)))
     best: Floor | None = None
     for rho in RHOS:
         o = design(s, rock, omega_ref, dt, sigma_omega2, rho)
