@@ -16,7 +16,9 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
+import signal
 import sys
 from typing import Sequence
 
@@ -151,6 +153,7 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    faulthandler.register(signal.SIGUSR1, all_threads=True)   # kill -USR1 PID: every thread's stack
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ['replay']:   # the replay executable's own arguments, --help included
         from .nodes.replay import run as replay

@@ -6,7 +6,8 @@ step as plain Python against 5 us compiled. Loading numba costs each process abo
 start-up and about 110 MB of memory. So these executables run the kernels as plain Python: the same
 source, and bit for bit the same numbers (tested against the compiled monolithic loop). The composed
 ``twin`` executable and every offline command keep numba: there the kernels are the cost.
-``DRILL_TWIN_NO_JIT=0`` in the environment asks for numba here too.
+``DRILL_TWIN_NO_JIT=0`` in the environment asks for numba here too. Each watches its own tear-down
+(:func:`drill_twin.nodes.runtime.as_executable`).
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ import sys
 
 def _plain_kernels() -> None:
     os.environ.setdefault('DRILL_TWIN_NO_JIT', '1')
+    from .runtime import as_executable   # imports no kernel
+    as_executable()
 
 
 def device_main() -> int:

@@ -5,9 +5,15 @@ replay) runs its work as ``run(body, args)``.
 Exit codes: 0 done; 1 failed (a node failed, a sample was lost, a non-finite state); 2 bad input
 (parameter, file); 3 a lockstep time-out. A stop by SIGINT/SIGTERM ends the body's loop (it polls
 ``stopped()``) and exits 0.
+
+Hangs: ``kill -USR1 PID`` prints every thread's Python stack to the node's stderr (its log). In an
+executable (:func:`as_executable`), once the body returned, tearing down (executor, nodes, rclpy, the
+interpreter) may take ``EXIT_WATCHDOG_S``; after that the stacks are printed and the process ends with
+exit code 1, so a run never waits on a process that did its work but cannot leave.
 """
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 from typing import Any, Callable, Sequence
@@ -19,6 +25,15 @@ from .. import dds
 from ..core.spec import ParameterError
 
 EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
+STACKS_SIGNAL = signal.SIGUSR1   # prints every thread's stack
+EXIT_WATCHDOG_S = 10.0   # an executable's longest tear-down after the body returned
+_watch_exit = False
+
+
+def as_executable() -> None:
+    """This process is an executable that ends when :func:`run` returns: watch its tear-down."""
+    global _watch_exit
+    _watch_exit = True
 
 
 class NodeExit(Exception):
@@ -86,6 +101,7 @@ class Runtime:
 
 def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> int:
     """Start rclpy with ``args`` (``--ros-args ...``), run ``body`` and shut down; returns the exit code."""
+    faulthandler.register(STACKS_SIGNAL, all_threads=True)
     dds.configure()
     try:
         rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -113,6 +129,9 @@ def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> in
         print(f'error: failed: {type(exc).__name__}: {exc}', file=sys.stderr)
         return EXIT_ERROR
     finally:
+        if _watch_exit:   # from here to the process's end: at most EXIT_WATCHDOG_S, then stacks and exit 1
+            faulthandler.dump_traceback_later(EXIT_WATCHDOG_S, exit=True)
+        rt.executor.shutdown(timeout_sec=1.0)   # first, as rclpy's examples do: it holds the nodes' entities
         for node in rt.nodes:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -1,0 +1,55 @@
+"""A node process that hangs says where, and one whose tear-down hangs still ends: ``kill -USR1``
+prints every thread's stack to its log, and an executable whose body returned ends within
+EXIT_WATCHDOG_S (stacks, exit code 1) however its tear-down hangs."""
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import BIN
+
+HANGING_TEAR_DOWN = '''
+import atexit, sys, time
+from drill_twin.nodes import runtime
+runtime.EXIT_WATCHDOG_S = 1.0
+runtime.as_executable()
+def hang_in_tear_down():
+    time.sleep(3600)
+atexit.register(hang_in_tear_down)   # runs after rclpy's shutdown, in the interpreter's own exit
+sys.exit(runtime.run(lambda rt: 0, ['x']))
+'''
+
+
+def test_a_node_asked_with_sigusr1_prints_its_stacks_and_runs_on(rclpy_context, tmp_path):
+    import rclpy
+    log_path = tmp_path / 'plant.log'
+    with log_path.open('w') as log:
+        p = subprocess.Popen([str(BIN / 'plant')], stdout=log, stderr=subprocess.STDOUT)
+        try:
+            node = rclpy.create_node('probe', context=rclpy_context)
+            end = time.monotonic() + 60.0
+            while ('plant', '/drill') not in node.get_node_names_and_namespaces():   # up: waits for its peers
+                assert p.poll() is None and time.monotonic() < end, log_path.read_text()
+                time.sleep(0.1)
+            node.destroy_node()
+            p.send_signal(signal.SIGUSR1)
+            while 'in <module>' not in log_path.read_text():   # the main thread's stack, to its bottom
+                assert p.poll() is None and time.monotonic() < end, log_path.read_text()
+                time.sleep(0.05)
+            text = log_path.read_text()
+            assert 'Current thread' in text and 'twin_runner.py' in text, text   # where it is
+            assert p.poll() is None   # the stacks did not stop it
+        finally:
+            p.send_signal(signal.SIGINT)
+            rc = p.wait(timeout=30)
+    assert rc == 0, log_path.read_text()
+
+
+def test_an_executable_whose_tear_down_hangs_ends_with_its_stacks_and_exit_code_1(ros_domain):
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, '-c', HANGING_TEAR_DOWN], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr
+    assert 'Timeout' in r.stderr and 'hang_in_tear_down' in r.stderr, r.stderr   # where it hung
+    assert time.monotonic() - t0 < 60.0   # not the hour it would have slept
