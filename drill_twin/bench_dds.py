@@ -21,6 +21,12 @@ PING, PONG = 'bench_ping', 'bench_pong'
 @dataclass(frozen=True)
 class Floor:
     round_trip_s: list[float]   # each measured round trip (publish, echo, receive)
+    cpu_s: float = float('nan')   # CPU of both processes over the measured round trips
+
+    @property
+    def cpu_per_message_s(self) -> float:
+        """CPU a publication or a delivery costs: a round trip is 2 of each."""
+        return self.cpu_s / (4 * len(self.round_trip_s))
 
     @property
     def hop_s(self) -> float:
@@ -62,8 +68,16 @@ def _node(name: str):
     return rclpy, context, node, executor
 
 
+def _answer_cpu_until_closed(closed) -> None:
+    """Each line on stdin: write this process's CPU seconds so far to stdout; stdin closed: set ``closed``."""
+    for _line in sys.stdin:
+        sys.stdout.write(f'{time.process_time()!r}\n')
+        sys.stdout.flush()
+    closed.set()
+
+
 def pong() -> int:
-    """Echo every ping (raw bytes) until stdin closes."""
+    """Echo every ping (raw bytes) until stdin closes; a line on stdin asks for its CPU seconds."""
     import threading
 
     from sensor_msgs.msg import JointState
@@ -73,7 +87,7 @@ def pong() -> int:
     pub = node.create_publisher(JointState, PONG, qos.LOCKSTEP)
     node.create_subscription(JointState, PING, lambda data: pub.publish(data), qos.LOCKSTEP, raw=True)
     closed = threading.Event()
-    threading.Thread(target=lambda: (sys.stdin.read(), closed.set()), daemon=True).start()
+    threading.Thread(target=_answer_cpu_until_closed, args=(closed,), daemon=True).start()
     while not closed.is_set():
         executor.spin_once(timeout_sec=0.05)
     executor.shutdown()
@@ -88,7 +102,13 @@ def measure(round_trips: int = 3000, warm_up: int = 300, timeout_s: float = 60.0
 
     from .nodes import qos
     child = subprocess.Popen([sys.executable, '-m', 'drill_twin.bench_dds', 'pong'], stdin=subprocess.PIPE,
-                             env=dict(os.environ))
+                             stdout=subprocess.PIPE, text=True, env=dict(os.environ))
+
+    def cpu_s() -> float:   # both processes'
+        child.stdin.write('cpu\n')
+        child.stdin.flush()
+        return float(child.stdout.readline()) + time.process_time()
+
     rclpy, context, node, executor = _node('bench_ping')
     try:
         received: list[int] = []
@@ -102,6 +122,8 @@ def measure(round_trips: int = 3000, warm_up: int = 300, timeout_s: float = 60.0
         data = _payload()
         trips: list[float] = []
         for i in range(warm_up + round_trips):
+            if i == warm_up:
+                cpu_start = cpu_s()
             before = len(received)
             t0 = time.perf_counter()
             pub.publish(data)
@@ -111,7 +133,7 @@ def measure(round_trips: int = 3000, warm_up: int = 300, timeout_s: float = 60.0
                 executor.spin_once(timeout_sec=0.01)
             if i >= warm_up:
                 trips.append(time.perf_counter() - t0)
-        return Floor(trips)
+        return Floor(trips, cpu_s() - cpu_start)
     finally:
         child.stdin.close()
         try:

@@ -62,19 +62,34 @@ def _cpu_ticks_and_rss(pid: int) -> tuple[int, int] | None:
 class ProcSampler:
     """Called by the supervisor every 0.05 s (as its stop_requested hook): samples /proc of every node."""
 
-    def __init__(self, marker: str) -> None:
-        self.marker, self.last_poll = marker, 0.0
+    RESCAN_S = 1.0   # how often /proc is searched for the run's processes (the rest of the time: their stat)
+
+    def __init__(self, marker: str, every_s: float = 0.25) -> None:
+        self.marker, self.every_s, self.last_poll, self.last_scan = marker, every_s, 0.0, -1e9
         self.samples: dict[str, list[tuple[float, int, int]]] = {}   # name -> (monotonic s, ticks, rss KiB)
+        self.pids: dict[int, str] = {}
 
     def __call__(self) -> bool:
         now = time.monotonic()
-        if now - self.last_poll >= 0.25:
+        if now - self.last_poll >= self.every_s:
             self.last_poll = now
-            for pid, name in _proc_children(self.marker).items():
+            if now - self.last_scan >= self.RESCAN_S:
+                self.last_scan, self.pids = now, _proc_children(self.marker)
+            for pid, name in self.pids.items():
                 got = _cpu_ticks_and_rss(pid)
                 if got is not None:
                     self.samples.setdefault(name, []).append((now, *got))
         return False   # never asks the run to stop
+
+    def cpu_s_between(self, t0: float, t1: float) -> float:
+        """CPU seconds of every sampled process between monotonic times ``t0`` and ``t1`` (interpolated
+        between samples)."""
+        total = 0.0
+        for rows in self.samples.values():
+            t = np.array([r[0] for r in rows])
+            ticks = np.array([r[1] for r in rows], dtype=float)
+            total += float(np.interp(t1, t, ticks) - np.interp(t0, t, ticks)) / CLK_TCK
+        return total
 
     def costs(self) -> dict[str, NodeCost]:
         out = {}

@@ -74,20 +74,27 @@ def bench_one_process() -> tuple[float, float]:
 
 def bench_four_processes(bag_dir: Path | None) -> tuple[float, float, float]:
     """(loop real-time factor, real-time factor including start-up, start-up s); recording when ``bag_dir``."""
-    return _launched(one_process=False, bag_dir=bag_dir)
+    return _launched(one_process=False, bag_dir=bag_dir)[:3]
 
 
-def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float, float]:
-    """(loop real-time factor, including start-up, start-up: launch to step 1 at the launcher's monitor [s])."""
+def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float, float, float]:
+    """(loop real-time factor, including start-up, start-up: launch to step 1 at the launcher's monitor [s],
+    CPU seconds of the twin's processes per step of the steady loop)."""
+    from .bench_realtime import ProcSampler
     from .launcher import run_scenario
+    from .monitor import steady_window
     scenario, records = _records()
     with tempfile.TemporaryDirectory() as d:
+        sampler = ProcSampler(d, every_s=0.05)
         launched = time.monotonic()
-        result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir, one_process=one_process)
+        result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir, one_process=one_process,
+                              stop_requested=sampler)
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
     startup = next((t for t, k in result.arrivals if k >= 1), float('nan')) - launched
-    return result.real_time_factor, scenario.duration_s / result.wall_s, startup
+    (t0, k0), (t1, k1) = steady_window(result.arrivals)
+    cpu_per_step = sampler.cpu_s_between(t0, t1) / (k1 - k0) if k1 > k0 else float('nan')
+    return result.real_time_factor, scenario.duration_s / result.wall_s, startup, cpu_per_step
 
 
 def bench_reading(bag: Path, repeats: int) -> dict[str, tuple[float, int]]:
@@ -140,7 +147,7 @@ def bench_reading(bag: Path, repeats: int) -> dict[str, tuple[float, int]]:
     return out
 
 
-def _dds_floor(loop: float, quick: bool) -> None:
+def _dds_floor(loop: float, cpu_per_step: float, quick: bool) -> None:
     from .bench_dds import measure, messages_per_step
     floor = measure(1000 if quick else 3000)
     dt = _records()[1]['plant'][TimingParams].dt
@@ -156,6 +163,11 @@ def _dds_floor(loop: float, quick: bool) -> None:
           f'another), {serial_floor * cores:.0f}x (spread over {cores} cores)')
     print(f'  four processes ({loop:.1f}x) reach {100 * loop / latency_floor:.0f} %, {100 * loop / serial_floor:.0f} % '
           f'and {100 * loop / (serial_floor * cores):.0f} % of these floors')
+    ops = publications + deliveries
+    busy = cpu_per_step / (dt / loop) / cores   # of the cores, during the loop
+    print(f'  CPU a message (publication or delivery): ping-pong {floor.cpu_per_message_s * 1e6:.1f} us; the four '
+          f"processes' loop {cpu_per_step / ops * 1e6:.1f} us ({cpu_per_step * 1e6:.0f} us of CPU a step over {ops} "
+          f'messages, everything the nodes do; {100 * busy:.0f} % of {cores} cores busy)')
 
 
 def _realtime(duration_s: float) -> None:
@@ -185,14 +197,14 @@ def main(quick: bool = False) -> int:
     loop, total = bench_one_process()
     print(f'four nodes, one process    {loop:10.1f}x real time (loop), {total:.1f}x including start-up '
           '(composed `twin`, nobody else listening)')
-    loop, total, startup = _launched(one_process=True, bag_dir=None)
+    loop, total, startup, _cpu = _launched(one_process=True, bag_dir=None)
     print(f'  ... with a DDS observer  {loop:10.1f}x real time (loop), {total:.1f}x including start-up; '
           f'start-up (launch to step 1) {startup:.2f} s (drill-twin run --one-process --no-record: the launcher '
           'watches joint_states)')
-    loop, total, startup = bench_four_processes(None)
+    loop, total, startup, cpu_per_step = _launched(one_process=False, bag_dir=None)
     print(f'four processes             {loop:10.1f}x real time (loop), {total:.1f}x including start-up; '
           f'start-up (launch to step 1) {startup:.2f} s')
-    _dds_floor(loop, quick)
+    _dds_floor(loop, cpu_per_step, quick)
     with tempfile.TemporaryDirectory() as d:
         bag = Path(d) / 'bench'
         loop, total, startup = bench_four_processes(bag)

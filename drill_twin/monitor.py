@@ -83,14 +83,21 @@ class Monitor:
         return np.array([self.rows[k] for k in sorted(self.rows)], dtype=float)
 
 
-def steady_span(arrivals: list[tuple[float, int]], skip_s: float = 0.5) -> tuple[float, int]:
-    """(wall seconds, steps) between the first sample that arrived ``skip_s`` after the first one
-    (past any burst of history a late subscriber is sent) and the newest sample."""
-    if len(arrivals) < 2:
-        return 0.0, 0
+def steady_window(arrivals: list[tuple[float, int]], skip_s: float = 0.5) -> tuple[tuple[float, int], tuple[float, int]]:
+    """((monotonic s, step) where the steady loop starts, (monotonic s, step) of the newest sample): from
+    the first sample that arrived ``skip_s`` after the first one (past any burst of history a late
+    subscriber is sent)."""
     t_first = arrivals[0][0]
     start = next(((t, k) for t, k in arrivals if t - t_first >= skip_s), arrivals[0])
     end = max(arrivals, key=lambda a: a[1])
     if end[0] - start[0] < skip_s:   # a short run: use all of it
         start = arrivals[0]
+    return start, end
+
+
+def steady_span(arrivals: list[tuple[float, int]], skip_s: float = 0.5) -> tuple[float, int]:
+    """(wall seconds, steps) of :func:`steady_window`."""
+    if len(arrivals) < 2:
+        return 0.0, 0
+    start, end = steady_window(arrivals, skip_s)
     return end[0] - start[0], end[1] - start[1]

@@ -17,6 +17,16 @@ def test_a_ping_pong_between_two_processes_times_every_round_trip(ros_domain):
     assert len(floor.round_trip_s) == 200
     assert 0 < floor.hop_s < 0.05   # a loopback hop: well under the 10 ms step
     assert floor.percentile_s(0.99) >= 2 * floor.hop_s
+    assert 0 < floor.cpu_per_message_s < 0.005   # both processes' CPU over 4 messages a round trip
+
+
+def test_the_samplers_cpu_between_two_times_interpolates_each_process():
+    from drill_twin.bench_realtime import ProcSampler
+    sampler = ProcSampler('x')
+    # two processes, /proc ticks (10 ms each): plant 100 ticks a second, controller 50
+    sampler.samples = {'plant': [(10.0, 0, 1), (11.0, 100, 1), (12.0, 200, 1)],
+                       'controller': [(10.0, 40, 1), (12.0, 140, 1)]}
+    assert sampler.cpu_s_between(10.5, 11.5) == pytest.approx(1.0 + 0.5)
 
 
 def test_a_step_counts_the_wirings_messages():

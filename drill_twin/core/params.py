@@ -60,6 +60,9 @@ class TimingParams:
     ack_timeout_s: float = param(30.0, 's', 'end of a run: longest wait for every reliable subscriber to acknowledge '
                               'every sample; past it the node reports the loss and exits 1', 'chosen',
                               min=0.0, max=3600.0)
+    realtime_priority: int = param(0, '-', 'realtime: SCHED_FIFO priority of every thread of the node once its '
+                                   'clock runs (0: the default scheduler); refused without CAP_SYS_NICE or an '
+                                   'rtprio limit, with a warning', 'chosen', min=0, max=98)
 
     @property
     def period_ns(self) -> int:

@@ -13,6 +13,7 @@ from ..core.wiring import TWIN, Wiring
 from .bus import IntraProcessBus
 from .device_node import DeviceNode
 from .runtime import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, NodeExit, Runtime, run, wants_help
+from .scheduling import fifo_every_thread
 from .stepping import TwinNode
 
 
@@ -65,6 +66,7 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
             node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
         for node in nodes:
             node.restart_clock()
+        _realtime_scheduling(nodes[0])
     while not stopped() and not all(n.finished for n in nodes):
         failed = next((n for n in nodes if n.error is not None), None)
         if failed is not None:
@@ -86,6 +88,15 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
             if late:
                 raise NodeExit(EXIT_ERROR, f"a subscriber of {', '.join(late)} did not acknowledge every "
                                f'sample within ack_timeout_s = {node.timing.ack_timeout_s:g} s: it lost samples')
+
+
+def _realtime_scheduling(node: TwinNode) -> None:
+    priority = node.timing.realtime_priority
+    threads, refused = fifo_every_thread(priority)
+    if refused is not None:
+        node.get_logger().warning(f'realtime_priority {priority} refused: {refused}; the default scheduler stays')
+    elif threads:
+        node.get_logger().info(f'SCHED_FIFO priority {priority} on {threads} threads of this process')
 
 
 def device_name(argv: list[str], wiring: Wiring = TWIN) -> tuple[str | None, list[str]]:
