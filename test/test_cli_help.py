@@ -21,6 +21,15 @@ def test_help_starts_nothing(exe, tmp_path):
             assert f in r.stdout
 
 
+@pytest.mark.parametrize('exe', ['plant', 'twin', 'recorder', 'replay', 'drill-twin'])
+def test_help_into_a_pipe_whose_reader_left_ends_quietly(exe, tmp_path):
+    """``plant --help | head -1``: the reader is gone before the help is written; no traceback."""
+    p = subprocess.Popen([str(BIN / exe), '--help'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+    p.stdout.close()   # before the interpreter has started: its writes get EPIPE
+    _out, err = p.communicate(timeout=120)
+    assert p.returncode == 0 and b'Traceback' not in err and b'Error' not in err, err.decode()
+
+
 def test_version_and_replay_help():
     from drill_twin import __version__
     r = subprocess.run([str(BIN / 'drill-twin'), '--version'], capture_output=True, text=True, timeout=30)

@@ -35,7 +35,7 @@ def test_a_node_asked_with_sigusr1_prints_its_stacks_and_runs_on(rclpy_context, 
                 time.sleep(0.1)
             node.destroy_node()
             p.send_signal(signal.SIGUSR1)
-            while 'in <module>' not in log_path.read_text():   # the main thread's stack, to its bottom
+            while f'{BIN / "plant"}", line' not in log_path.read_text():   # the main thread's stack, to its bottom
                 assert p.poll() is None and time.monotonic() < end, log_path.read_text()
                 time.sleep(0.05)
             text = log_path.read_text()

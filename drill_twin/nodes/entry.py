@@ -23,20 +23,23 @@ def _plain_kernels() -> None:
 
 def device_main() -> int:
     _plain_kernels()
+    from .runtime import without_broken_pipe
     from .twin_runner import device_main as main
-    return main()
+    return without_broken_pipe(main)
 
 
 def recorder_main() -> int:
     _plain_kernels()
     from .recorder import main
-    return main()
+    from .runtime import without_broken_pipe
+    return without_broken_pipe(main)
 
 
 def replay_main() -> int:
     _plain_kernels()
     from .replay import main
-    return main()
+    from .runtime import without_broken_pipe
+    return without_broken_pipe(main)
 
 
 def main(argv: list[str] | None = None) -> int:

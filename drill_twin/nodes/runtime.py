@@ -14,6 +14,7 @@ exit code 1, so a run never waits on a process that did its work but cannot leav
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
 from typing import Any, Callable, Sequence
@@ -51,6 +52,16 @@ def make_executor(context: Any = None) -> Any:
         return EventsExecutor(context=context)
     except ImportError:  # pragma: no cover
         return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
+def without_broken_pipe(main: Callable[[], int]) -> int:
+    """Run an executable's ``main``; a reader that left its pipe (``plant --help | head -1``) ends it
+    quietly, with no traceback."""
+    try:
+        return main()
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # Python flushes stdout once more at exit
+        return EXIT_OK
 
 
 def wants_help(argv: Sequence[str]) -> bool:

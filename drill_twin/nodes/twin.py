@@ -13,6 +13,11 @@ from .twin_runner import run_twin
 
 
 def main(args: list[str] | None = None) -> int:
+    from .runtime import without_broken_pipe
+    return without_broken_pipe(lambda: _main(args))
+
+
+def _main(args: list[str] | None) -> int:
     import sys
 
     from .runtime import as_executable, wants_help
