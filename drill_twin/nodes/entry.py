@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Callable
 
 
 def _plain_kernels() -> None:
@@ -21,25 +22,27 @@ def _plain_kernels() -> None:
     as_executable()
 
 
+def _executable(main: Callable[[], int]) -> int:
+    from .runtime import leave, without_broken_pipe
+    return leave(without_broken_pipe(main))
+
+
 def device_main() -> int:
     _plain_kernels()
-    from .runtime import without_broken_pipe
     from .twin_runner import device_main as main
-    return without_broken_pipe(main)
+    return _executable(main)
 
 
 def recorder_main() -> int:
     _plain_kernels()
     from .recorder import main
-    from .runtime import without_broken_pipe
-    return without_broken_pipe(main)
+    return _executable(main)
 
 
 def replay_main() -> int:
     _plain_kernels()
     from .replay import main
-    from .runtime import without_broken_pipe
-    return without_broken_pipe(main)
+    return _executable(main)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,12 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     launcher's way when the executables are not installed)."""
     argv = list(sys.argv if argv is None else argv)
     name = argv[1] if len(argv) > 1 else ''
-    _plain_kernels()
     if name in ('recorder', 'replay'):
         sys.argv = [name, *argv[2:]]
         return recorder_main() if name == 'recorder' else replay_main()
+    _plain_kernels()
     from .twin_runner import device_main as run_device
-    return run_device(argv)   # a device's name as the first argument, or an error naming the devices
+    return _executable(lambda: run_device(argv))   # a device's name first, or an error naming the devices
 
 
 if __name__ == '__main__':

@@ -7,9 +7,10 @@ Exit codes: 0 done; 1 failed (a node failed, a sample was lost, a non-finite sta
 ``stopped()``) and exits 0.
 
 Hangs: ``kill -USR1 PID`` prints every thread's Python stack to the node's stderr (its log). In an
-executable (:func:`as_executable`), once the body returned, tearing down (executor, nodes, rclpy, the
-interpreter) may take ``EXIT_WATCHDOG_S``; after that the stacks are printed and the process ends with
-exit code 1, so a run never waits on a process that did its work but cannot leave.
+executable (:func:`as_executable`), once the body returned, tearing down (executor, nodes, rclpy) may
+take ``EXIT_WATCHDOG_S``; after that the stacks are printed and the process ends with exit code 1, so a
+run never waits on a process that did its work but cannot leave. Then :func:`leave` ends it at once,
+without the interpreter's own exit (which finalizes rclpy's and Fast DDS's C++ objects once more).
 """
 from __future__ import annotations
 
@@ -35,6 +36,21 @@ def as_executable() -> None:
     """This process is an executable that ends when :func:`run` returns: watch its tear-down."""
     global _watch_exit
     _watch_exit = True
+
+
+def leave(code: int) -> int:
+    """An executable (:func:`as_executable`) whose :func:`run` returned ends now with ``code``, every
+    output stream flushed (Python's and C's); anything else gets ``code`` back."""
+    if not _watch_exit:
+        return code
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    import ctypes
+    ctypes.CDLL(None).fflush(None)   # rcutils' log lines, when they go to a buffered stdout
+    os._exit(code)
 
 
 class NodeExit(Exception):

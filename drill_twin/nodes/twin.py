@@ -13,8 +13,8 @@ from .twin_runner import run_twin
 
 
 def main(args: list[str] | None = None) -> int:
-    from .runtime import without_broken_pipe
-    return without_broken_pipe(lambda: _main(args))
+    from .runtime import leave, without_broken_pipe
+    return leave(without_broken_pipe(lambda: _main(args)))
 
 
 def _main(args: list[str] | None) -> int:
