@@ -92,8 +92,11 @@ def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float, fl
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
     startup = next((t for t, k in result.arrivals if k >= 1), float('nan')) - launched
-    (t0, k0), (t1, k1) = steady_window(result.arrivals)
-    cpu_per_step = sampler.cpu_s_between(t0, t1) / (k1 - k0) if k1 > k0 else float('nan')
+    cpu_per_step = float('nan')
+    if len(result.arrivals) >= 2:
+        (t0, k0), (t1, k1) = steady_window(result.arrivals)
+        if k1 > k0:
+            cpu_per_step = sampler.cpu_s_between(t0, t1) / (k1 - k0)
     return result.real_time_factor, scenario.duration_s / result.wall_s, startup, cpu_per_step
 
 

@@ -16,9 +16,6 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
-import faulthandler
-import os
-import signal
 import sys
 from typing import Sequence
 
@@ -28,6 +25,7 @@ from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_ex
                        cmd_redrive, cmd_repair, cmd_report, cmd_run)
 from .core.config import ConfigError
 from .core.twin import NonFiniteStateError
+from .pipes import stacks_on_signal, without_broken_pipe
 
 
 EXAMPLES = {   # verb -> what its --help shows under "examples"
@@ -153,7 +151,11 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    faulthandler.register(signal.SIGUSR1, all_threads=True)   # kill -USR1 PID: every thread's stack
+    stacks_on_signal()
+    return without_broken_pipe(lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ['replay']:   # the replay executable's own arguments, --help included
         from .nodes.replay import run as replay
@@ -174,9 +176,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt:
         return 130
-    except BrokenPipeError:   # `drill-twin analyze BAG | head`: the reader left; no traceback
-        sys.stdout = open(os.devnull, 'w')
-        return 0
 
 
 if __name__ == '__main__':

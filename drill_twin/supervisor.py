@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import signal
 import subprocess
 import time
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 STOP_GRACE_S = 1.2   # SIGINT, then SIGKILL after this
+TEAR_DOWN_HUNG = re.compile(r'Timeout \((\d+:\d\d:\d\d)[.\d]*\)!$')   # faulthandler's watchdog, first line
 
 
 def _die_with_parent() -> None:
@@ -36,11 +38,15 @@ def describe(rc: int) -> str:
 
 
 def last_error(log: Path, levels: tuple[str, ...] = ('ERROR',)) -> str:
-    """The last line of ``log`` at one of ``levels`` (else its last line)."""
+    """What ended the process whose log is ``log``: its tear-down watchdog (drill_twin.nodes.runtime), else
+    the last line at one of ``levels``, else its last line."""
     try:
         lines = [ln.strip() for ln in log.read_text(errors='replace').splitlines() if ln.strip()]
     except OSError:
         return '(no log)'
+    watchdog = next((m for m in map(TEAR_DOWN_HUNG.match, reversed(lines)) if m), None)
+    if watchdog is not None:
+        return f'its tear-down hung for {watchdog.group(1)} after its work was done (every thread\'s stack is in its log)'
     errors = [ln for ln in lines if any(level in ln for level in levels) or ln.startswith('error')]
     return (errors or lines or ['(no output)'])[-1]
 

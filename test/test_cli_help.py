@@ -2,6 +2,7 @@
 replace earlier bags without --overwrite."""
 from __future__ import annotations
 
+import os
 import subprocess
 
 import pytest
@@ -24,7 +25,9 @@ def test_help_starts_nothing(exe, tmp_path):
 @pytest.mark.parametrize('exe', ['plant', 'twin', 'recorder', 'replay', 'drill-twin'])
 def test_help_into_a_pipe_whose_reader_left_ends_quietly(exe, tmp_path):
     """``plant --help | head -1``: the reader is gone before the help is written; no traceback."""
-    p = subprocess.Popen([str(BIN / exe), '--help'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+    env = {k: v for k, v in os.environ.items() if k != 'PYTHONUNBUFFERED'}   # stdout block-buffered, as in a shell
+    p = subprocess.Popen([str(BIN / exe), '--help'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path,
+                         env=env)
     p.stdout.close()   # before the interpreter has started: its writes get EPIPE
     _out, err = p.communicate(timeout=120)
     assert p.returncode == 0 and b'Traceback' not in err and b'Error' not in err, err.decode()

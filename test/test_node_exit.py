@@ -3,6 +3,7 @@ prints every thread's stack to its log, and an executable whose body returned en
 EXIT_WATCHDOG_S (stacks, exit code 1) however its tear-down hangs."""
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -11,15 +12,29 @@ import time
 from conftest import BIN
 
 HANGING_TEAR_DOWN = '''
-import atexit, sys, time
+import sys, time
 from drill_twin.nodes import runtime
 runtime.EXIT_WATCHDOG_S = 1.0
 runtime.as_executable()
-def hang_in_tear_down():
+def hang_in_tear_down(*_args, **_kw):
     time.sleep(3600)
-atexit.register(hang_in_tear_down)   # runs after rclpy's shutdown, in the interpreter's own exit
-sys.exit(runtime.run(lambda rt: 0, ['x']))
+runtime.rclpy.try_shutdown = hang_in_tear_down   # rclpy's shutdown, after the body returned
+runtime.leave(runtime.run(lambda rt: 0, ['x']))
 '''
+
+LAST_WORDS = '''
+import sys
+from drill_twin.nodes import runtime
+runtime.as_executable()
+code = runtime.run(lambda rt: 3, ['x'])
+print('last words')   # stdout is a pipe: block-buffered, not yet written
+runtime.leave(code)
+print('never')
+'''
+
+
+def _without_unbuffered() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k != 'PYTHONUNBUFFERED'}
 
 
 def test_a_node_asked_with_sigusr1_prints_its_stacks_and_runs_on(rclpy_context, tmp_path):
@@ -47,9 +62,21 @@ def test_a_node_asked_with_sigusr1_prints_its_stacks_and_runs_on(rclpy_context, 
     assert rc == 0, log_path.read_text()
 
 
-def test_an_executable_whose_tear_down_hangs_ends_with_its_stacks_and_exit_code_1(ros_domain):
+def test_an_executable_whose_tear_down_hangs_ends_with_its_stacks_and_exit_code_1(ros_domain, tmp_path):
+    from drill_twin.supervisor import last_error
     t0 = time.monotonic()
     r = subprocess.run([sys.executable, '-c', HANGING_TEAR_DOWN], capture_output=True, text=True, timeout=120)
     assert r.returncode == 1, r.stderr
     assert 'Timeout' in r.stderr and 'hang_in_tear_down' in r.stderr, r.stderr   # where it hung
     assert time.monotonic() - t0 < 60.0   # not the hour it would have slept
+    log = tmp_path / 'plant.log'
+    log.write_text('[ERROR] [1.0] [drill.plant]: input /drill/x is dead: no fresh sample for 5 steps\n' + r.stderr)
+    assert last_error(log) == ('its tear-down hung for 0:00:01 after its work was done (every thread\'s stack is '
+                               'in its log)')   # what the launcher says, not the earlier error
+
+
+def test_an_executable_leaves_with_its_own_exit_code_and_everything_it_wrote(ros_domain):
+    r = subprocess.run([sys.executable, '-c', LAST_WORDS], capture_output=True, text=True, timeout=120,
+                       env=_without_unbuffered())
+    assert r.returncode == 3, r.stderr
+    assert r.stdout == 'last words\n', r.stdout

@@ -60,9 +60,10 @@ class TimingParams:
     ack_timeout_s: float = param(30.0, 's', 'end of a run: longest wait for every reliable subscriber to acknowledge '
                               'every sample; past it the node reports the loss and exits 1', 'chosen',
                               min=0.0, max=3600.0)
-    realtime_priority: int = param(0, '-', 'realtime: SCHED_FIFO priority of every thread of the node once its '
-                                   'clock runs (0: the default scheduler); refused without CAP_SYS_NICE or an '
-                                   'rtprio limit, with a warning', 'chosen', min=0, max=98)
+    realtime_priority: int = param(0, '-', 'realtime: SCHED_FIFO priority of every thread of a device node once '
+                                   'its clock runs, until an overrun (0: the default scheduler; below the 50 of '
+                                   "the kernel's IRQ threads); refused by the OS, with a warning; ignored in "
+                                   'lockstep and by the recorder', 'chosen', min=0, max=49)
 
     @property
     def period_ns(self) -> int:

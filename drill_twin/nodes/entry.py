@@ -15,15 +15,18 @@ import os
 import sys
 from typing import Callable
 
+from ..pipes import stacks_on_signal, without_broken_pipe
+
 
 def _plain_kernels() -> None:
+    stacks_on_signal()   # before the imports: a SIGUSR1 during them would otherwise end the process
     os.environ.setdefault('DRILL_TWIN_NO_JIT', '1')
     from .runtime import as_executable   # imports no kernel
     as_executable()
 
 
 def _executable(main: Callable[[], int]) -> int:
-    from .runtime import leave, without_broken_pipe
+    from .runtime import leave
     return leave(without_broken_pipe(main))
 
 

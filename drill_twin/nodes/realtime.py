@@ -22,6 +22,7 @@ from std_msgs.msg import UInt64
 
 from ..interface.topics import RUN_START
 from . import qos
+from .scheduling import back_to_default
 
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 CATCH_UP_S = 0.02     # a tick later than this (and two periods) runs in a burst after this process stalled
@@ -67,6 +68,10 @@ class RealtimeStepping:
                 self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; restarting '
                                           'the clock' + (' (stamps now trail ROS time by that)' if self.is_clock_source
                                                          else ''), throttle_duration_sec=5.0)
+                dropped = back_to_default()   # a FIFO node that cannot keep up would never sleep
+                if dropped:
+                    self.get_logger().warning(f'realtime_priority {dropped} dropped after an overrun: this process '
+                                              'could not keep up; the default scheduler from now on')
                 if self.is_clock_source:   # its steps go on one by one: each is one simulated period
                     self._grid_step, self._t0, self._ticks = self.step - 1, now - period, 0
                 else:

@@ -24,10 +24,10 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 
 from .. import dds
+from ..pipes import stacks_on_signal
 from ..core.spec import ParameterError
 
 EXIT_OK, EXIT_ERROR, EXIT_BAD_PARAMETER, EXIT_TIMEOUT = 0, 1, 2, 3
-STACKS_SIGNAL = signal.SIGUSR1   # prints every thread's stack
 EXIT_WATCHDOG_S = 10.0   # an executable's longest tear-down after the body returned
 _watch_exit = False
 
@@ -68,16 +68,6 @@ def make_executor(context: Any = None) -> Any:
         return EventsExecutor(context=context)
     except ImportError:  # pragma: no cover
         return rclpy.executors.SingleThreadedExecutor(context=context)
-
-
-def without_broken_pipe(main: Callable[[], int]) -> int:
-    """Run an executable's ``main``; a reader that left its pipe (``plant --help | head -1``) ends it
-    quietly, with no traceback."""
-    try:
-        return main()
-    except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # Python flushes stdout once more at exit
-        return EXIT_OK
 
 
 def wants_help(argv: Sequence[str]) -> bool:
@@ -128,7 +118,7 @@ class Runtime:
 
 def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> int:
     """Start rclpy with ``args`` (``--ros-args ...``), run ``body`` and shut down; returns the exit code."""
-    faulthandler.register(STACKS_SIGNAL, all_threads=True)
+    stacks_on_signal()
     dds.configure()
     try:
         rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)

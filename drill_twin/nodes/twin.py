@@ -13,7 +13,9 @@ from .twin_runner import run_twin
 
 
 def main(args: list[str] | None = None) -> int:
-    from .runtime import leave, without_broken_pipe
+    from ..pipes import stacks_on_signal, without_broken_pipe
+    stacks_on_signal()
+    from .runtime import leave
     return leave(without_broken_pipe(lambda: _main(args)))
 
 

@@ -53,6 +53,8 @@ def _run(rt: Runtime, names: Sequence[str], composed: bool, wiring: Wiring) -> i
 def _loop(nodes: list[TwinNode], spin, stopped) -> None:
     lockstep = nodes[0].lockstep
     if lockstep:
+        if any(n.timing.realtime_priority for n in nodes):
+            nodes[0].get_logger().warning('realtime_priority is for realtime runs; lockstep ignores it')
         for node in nodes:
             node.start()
     else:
@@ -66,7 +68,7 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
             node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
         for node in nodes:
             node.restart_clock()
-        _realtime_scheduling(nodes[0])
+        _realtime_scheduling(nodes)
     while not stopped() and not all(n.finished for n in nodes):
         failed = next((n for n in nodes if n.error is not None), None)
         if failed is not None:
@@ -90,7 +92,9 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
                                f'sample within ack_timeout_s = {node.timing.ack_timeout_s:g} s: it lost samples')
 
 
-def _realtime_scheduling(node: TwinNode) -> None:
+def _realtime_scheduling(nodes: list[TwinNode]) -> None:
+    """The process's threads under SCHED_FIFO at the highest realtime_priority of its nodes."""
+    node = max(nodes, key=lambda n: n.timing.realtime_priority)
     priority = node.timing.realtime_priority
     threads, refused = fifo_every_thread(priority)
     if refused is not None:
