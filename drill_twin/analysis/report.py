@@ -165,7 +165,7 @@ def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wa
         'friction_compensator, controller as separate ROS 2 processes, lockstep at 100 Hz) and was recorded',
         'to a rosbag2 MCAP bag; the numbers are read from the bags. Late window = the last third '
         f"({span(*ol['window_s'], 's')}).",
-        f'5 % settling = time from the setpoint step until the speed last leaves Ω_ref ± 5 % (the setpoint, not the',
+        '5 % settling = time from the setpoint step until the speed last leaves Ω_ref ± 5 % (the setpoint, not the',
         f"signal's own mean); \"not settled\" when it is outside that band within the run's last {par(SETTLE_HOLD_S, 's')}.",
         '',
         compare_table(list(PAPER_RUNS), [m[n] for n in PAPER_RUNS]),
