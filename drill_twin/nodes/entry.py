@@ -6,8 +6,8 @@ step as plain Python against 5 us compiled. Loading numba costs each process abo
 start-up and about 110 MB of memory. So these executables run the kernels as plain Python: the same
 source, and bit for bit the same numbers (tested against the compiled monolithic loop). The composed
 ``twin`` executable and every offline command keep numba: there the kernels are the cost.
-``DRILL_TWIN_NO_JIT=0`` in the environment asks for numba here too. Each watches its own tear-down
-(:func:`drill_twin.nodes.runtime.as_executable`).
+``DRILL_TWIN_NO_JIT=0`` in the environment asks for numba here too. Every executable, ``twin`` too,
+runs through :func:`executable`.
 """
 from __future__ import annotations
 
@@ -21,31 +21,33 @@ from ..pipes import stacks_on_signal, without_broken_pipe
 def _plain_kernels() -> None:
     stacks_on_signal()   # before the imports: a SIGUSR1 during them would otherwise end the process
     os.environ.setdefault('DRILL_TWIN_NO_JIT', '1')
-    from .runtime import as_executable   # imports no kernel
+
+
+def executable(main: Callable[[], int]) -> int:
+    """Run an executable's ``main``: every thread's stack on SIGUSR1, its tear-down watched, a reader
+    that left its pipe ignored, and the process ended with main's exit code (runtime.leave)."""
+    stacks_on_signal()
+    from .runtime import as_executable, leave   # imports no kernel
     as_executable()
-
-
-def _executable(main: Callable[[], int]) -> int:
-    from .runtime import leave
     return leave(without_broken_pipe(main))
 
 
 def device_main() -> int:
     _plain_kernels()
     from .twin_runner import device_main as main
-    return _executable(main)
+    return executable(main)
 
 
 def recorder_main() -> int:
     _plain_kernels()
     from .recorder import main
-    return _executable(main)
+    return executable(main)
 
 
 def replay_main() -> int:
     _plain_kernels()
     from .replay import main
-    return _executable(main)
+    return executable(main)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         return recorder_main() if name == 'recorder' else replay_main()
     _plain_kernels()
     from .twin_runner import device_main as run_device
-    return _executable(lambda: run_device(argv))   # a device's name first, or an error naming the devices
+    return executable(lambda: run_device(argv))   # a device's name first, or an error naming the devices
 
 
 if __name__ == '__main__':

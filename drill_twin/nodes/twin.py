@@ -13,21 +13,18 @@ from .twin_runner import run_twin
 
 
 def main(args: list[str] | None = None) -> int:
-    from ..pipes import stacks_on_signal, without_broken_pipe
-    stacks_on_signal()
-    from .runtime import leave
-    return leave(without_broken_pipe(lambda: _main(args)))
+    from .entry import executable   # numba kept: composed, the kernels are the cost
+    return executable(lambda: _main(args))
 
 
 def _main(args: list[str] | None) -> int:
     import sys
 
-    from .runtime import as_executable, wants_help
+    from .runtime import wants_help
     if wants_help(sys.argv if args is None else args):   # starts nothing
         print(__doc__.strip() + '\n\nusage: ros2 run drill_twin twin [--ros-args --params-file FILE -r __ns:=/NS]\n'
               f"nodes: {', '.join(TWIN.names)} (each: ros2 run drill_twin NODE --help)")
         return 0
-    as_executable()
     return run_twin(TWIN.names, args, composed=True)
 
 
