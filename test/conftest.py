@@ -18,7 +18,13 @@ _domains = itertools.count()
 
 
 def next_domain() -> int:
-    # 1..100; the pid spreads concurrent pytest runs apart
+    """A ROS domain for one test: 1..100, the pid spreading concurrent pytest runs apart; or, with
+    DRILL_TWIN_TEST_DOMAINS=FIRST-LAST (e.g. 60-79), a range of this run's own, so that pytest runs
+    in other clones on this machine never share a domain with it."""
+    span = os.environ.get('DRILL_TWIN_TEST_DOMAINS', '')
+    if span:
+        first, last = (int(v) for v in span.split('-'))
+        return first + next(_domains) % (last - first + 1)
     return 1 + (os.getpid() * 7 + next(_domains)) % 100
 
 
