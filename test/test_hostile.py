@@ -3,6 +3,7 @@ lockstep run changes nothing and is counted on /diagnostics; any node or the rec
 loses nothing; a dead controller in realtime is reported and the drive's torque ramps to zero."""
 from __future__ import annotations
 
+import math
 import os
 import signal
 import threading
@@ -25,10 +26,13 @@ REASONS = {'malformed', 'non_finite', 'stamp'}
 JS_COLUMNS = [SIGNALS.index(s) for s in ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')]
 
 
-def garbage(topic, k: int) -> list[bytes]:
+def garbage(topic, k: int, now_ns: int | None = None) -> list[bytes]:
     """Messages every door must refuse: NaN and infinities at a step's stamp, a layout that does not
-    match its joints, far-future and negative stamps (with values far out of bounds)."""
-    sec, nsec = divmod(k * 10_000_000, 1_000_000_000)
+    match its joints, far-future and negative stamps (with values far out of bounds). The step's stamp
+    is step ``k``'s (lockstep), or with ``now_ns`` (realtime) the grid step at that ROS time or one or
+    two after it, which a realtime door admits by its stamp."""
+    stamp_ns = k * 10_000_000 if now_ns is None else (now_ns // 10_000_000 + k % 3) * 10_000_000
+    sec, nsec = divmod(stamp_ns, 1_000_000_000)
     n = len(topic.joints)
     fields = lambda v: [[v] * n if getattr(topic, f) else [] for f in ('position', 'velocity', 'effort')]  # noqa
     return [encode_joint_state(sec, nsec, '', list(topic.joints), *fields(float('nan'))),
@@ -51,10 +55,16 @@ class Flooder(threading.Thread):
     start, only once every twin node has reported refusing all three kinds of garbage, so the
     garbage provably reached every node and the whole run is stepped under the flood."""
 
-    def __init__(self, pause_s: float = 0.02, gate: bool = True) -> None:
+    def __init__(self, pause_s: float = 0.02, gate: bool = True, flood_from_s: float | None = None,
+                 flood_for_s: float = 0.0) -> None:
         super().__init__(daemon=True)
         self.pause_s = pause_s   # 25 messages a round: ~1000 a second
         self.gate = gate         # observe (let a lockstep run start) once every node refused garbage
+        # realtime: flood for flood_for_s [s] of wall time once joint_states' stamps are flood_from_s past
+        # the first one seen (the run's own time, however late it starts)
+        self.flood_from_s = flood_from_s
+        self.flood_for_s = flood_for_s
+        self.flood_began_at_step: int | None = None
         self.flooding = threading.Event()
         self.flooding.set()
         self.stop = threading.Event()
@@ -80,6 +90,21 @@ class Flooder(threading.Thread):
                 self.diagnostics[s.hardware_id] = {kv.key: kv.value for kv in s.values}
 
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.COMMAND)
+        first_stamp: list[float] = []   # of joint_states [s]
+        flood_ends = [math.inf]
+
+        def on_joint_states(msg) -> None:
+            stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            first_stamp[:] = first_stamp or [stamp]
+            run_s = stamp - first_stamp[0]
+            if self.flood_began_at_step is None and run_s >= self.flood_from_s:
+                self.flood_began_at_step = round(run_s / 0.01)
+                flood_ends[0] = time.monotonic() + self.flood_for_s
+                self.flooding.set()
+
+        if self.flood_from_s is not None:
+            keep_last = qos.profile(replace(OBSERVER_QOS, history='keep_last', depth=1))
+            node.create_subscription(JointState, 'joint_states', on_joint_states, keep_last)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         self.ready.set()
@@ -93,11 +118,13 @@ class Flooder(threading.Thread):
                              for t in TWIN.topics]
                 observing.append(node.create_subscription(Clock, 'clock', lambda m: None, keep_last))
             for topic, pub in pubs if self.flooding.is_set() else ():
-                for data in garbage(topic, k):
+                for data in garbage(topic, k, time.time_ns() if self.flood_from_s is not None else None):
                     pub.publish(data)
                     self.sent += 1
             k += 7
             executor.spin_once(timeout_sec=0.0)
+            if time.monotonic() > flood_ends[0]:
+                self.flooding.clear()
             time.sleep(self.pause_s)
         end = time.monotonic() + 1.5   # the last diagnostics
         while time.monotonic() < end:
@@ -127,46 +154,50 @@ def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_pa
         assert 'Traceback' not in log.read_text(), log
 
 
-def test_a_flood_during_a_realtime_run_is_refused_and_leaves_the_bit_speed_alone(tmp_path, ros_domain):
-    """Realtime, 20 s: garbage on every input topic from 4 s to 9 s of wall time. No node fails, every
-    sample stays finite, every node counts all three kinds of refusal, and from 12 s on the bit speed
-    is within 1 % of the undisturbed (monolithic) run's on average."""
+# The paper's PI + compensation run from step 400 (4 s) on, undisturbed: the table torque moves only with
+# the slow PI integral, 5034-5208 N m (monolithic, test/fixtures). Any garbage sample taken in by any node
+# throws it by thousands of N m within a step: at the controller a bit speed of 1000 rad/s (the clamp of
+# every garbage speed) is 2 * 990 N m of proportional action and a torque-on-bit estimate of 1e6 N m
+# saturates the command; at the drive a speed of 1000 rad/s is 18 kV of back-EMF, which saturates the
+# current; at the plant a delivered torque is applied as received. A realtime run under load holds an
+# input now and then, which moves the bit speed by a fraction of a rad/s (the torque by a few N m) but
+# never the torque by more than the band's margin of 180 N m.
+TORQUE_BAND_NM = (4850.0, 5400.0)
+FLOOD_FROM_STEP = 400
+
+
+def test_a_flood_during_a_realtime_run_is_refused_and_no_garbage_reaches_the_rig(tmp_path, ros_domain):
+    """Realtime, 20 s: garbage on every input topic for 5 s of wall time, starting once the run is 4 s
+    in (the flooder watches joint_states' stamps). No node fails, every sample stays finite, every node
+    counts all three kinds of refusal, and from 4 s on the table torque never leaves the band the
+    undisturbed run keeps (see TORQUE_BAND_NM): a single garbage sample taken in would leave it.
+    Load cannot fail it: inputs are declared dead only after 0.5 s without a sample (so a stall does
+    not start the drive's safe ramp), and a held input holds the torque."""
     scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=20.0)
-    flood = Flooder(gate=False)
+    flood = Flooder(gate=False, flood_from_s=FLOOD_FROM_STEP * 0.01, flood_for_s=5.0)
     flood.flooding.clear()
     flood.start()
     assert flood.ready.wait(30)
-
-    def window() -> None:
-        time.sleep(4.0)
-        flood.flooding.set()
-        time.sleep(5.0)
-        flood.flooding.clear()
-
-    threading.Thread(target=window, daemon=True).start()
     try:
-        records = with_timing(resolve(None, scenario), clock_mode='realtime')
+        records = with_timing(resolve(None, scenario), clock_mode='realtime', dead_after_steps=50)
         result = run_scenario(scenario, records, tmp_path / 'run')
     finally:
         flood.stop.set()
         flood.join(30)
     assert result.exit_code == 0, result.messages
+    assert flood.flood_began_at_step is not None and flood.flood_began_at_step >= FLOOD_FROM_STEP
     assert flood.sent > 2000
     for name in TWIN.names:
         assert refused(flood.diagnostics, name) == REASONS, name
-    steps = result.samples[:, 0].astype(int)
     assert np.isfinite(result.samples).all()
-    omega1 = REFERENCE['paper_pi_compensation'][:, SIGNALS.index('omega1')]
-    after = steps >= 1200
-    assert after.sum() > 700, 'the monitor saw too little of the run'
-    got = result.samples[after, 1 + JS_COLUMNS.index(SIGNALS.index('omega1'))]
-    want = omega1[steps[after]]
-    # a realtime run holds an input now and then (jitter: beside a busy core its mean bit speed over 12-20 s
-    # drifted 1.5 % from the undisturbed monolithic run's), so it follows that run closely, not bit for bit:
-    # mean within 3 % of 10 rad/s, no sample more than 1.5 rad/s away (a torque from the flood would throw
-    # the bit by far more: the garbage holds torques up to 1e6 N m and speeds up to 1e3 rad/s)
-    assert abs(got.mean() - want.mean()) < 0.03 * 10.0, (got.mean(), want.mean(), np.abs(got - want).max())
-    assert np.abs(got - want).max() < 1.5, np.abs(got - want).max()
+    steps = result.samples[:, 0].astype(int)
+    after = steps >= FLOOD_FROM_STEP
+    assert after.sum() > 1000, 'the monitor saw too little of the run'
+    torque = result.samples[after, 1 + JS_COLUMNS.index(SIGNALS.index('t2_applied'))]
+    outside = (torque < TORQUE_BAND_NM[0]) | (torque > TORQUE_BAND_NM[1])
+    assert not outside.any(), (steps[after][outside][:10], torque[outside][:10])
+    omega2 = result.samples[after, 1 + JS_COLUMNS.index(SIGNALS.index('omega2'))]
+    assert omega2.min() > 4.0 and omega2.max() < 12.0, (omega2.min(), omega2.max())
 
 
 @pytest.mark.parametrize('exe', ['recorder', *TWIN.names])
