@@ -268,11 +268,17 @@ def _stopped(procs: dict) -> dict[str, str]:
     return outs
 
 
+STOP_WAIT_S = 16.0   # a controlled stop from 10 rad/s: 5 s to rest, a few s of release (test_safe_stop: < 12 s)
+
+
 @pytest.mark.parametrize('victim', TWIN.names)
-def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_domain, victim):
+def test_a_killed_node_is_reported_and_the_drive_comes_to_its_safe_state(ros_domain, victim):
     """Realtime: SIGKILL one node. Every node that subscribes to it reports the dead input on
     /diagnostics at once; a device without a safe state of its own falls silent, so the loss reaches
-    the top drive, which ramps its torque to zero at safe_torque_ramp (unless it was the victim)."""
+    the top drive (unless it was the victim). Without the plant (no table speed) the drive ramps its
+    torque to zero at safe_torque_ramp; without a torque command it stops the table with its own speed
+    loop and releases the string's torque: neither the table nor the bit turns backwards faster than
+    1 rad/s, and the delivered torque ends under 100 N m."""
     import subprocess
 
     import rclpy
@@ -292,9 +298,13 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
     try:
         node = rclpy.create_node('probe', context=context)
         torque: list[tuple[float, float]] = []
+        speeds: list[tuple[float, float, float]] = []   # (time, table, bit)
 
         def on_torque(m) -> None:
             torque.append((time.monotonic(), m.effort[0]))
+
+        def on_joint_states(m) -> None:
+            speeds.append((time.monotonic(), m.velocity[0], m.velocity[1]))
 
         def on_diagnostics(m) -> None:
             for st in m.status:
@@ -302,25 +312,40 @@ def test_a_killed_node_is_reported_and_the_drive_ramps_its_torque_to_zero(ros_do
                     dead_at.setdefault(st.hardware_id.rsplit('/', 1)[-1], time.monotonic())
 
         node.create_subscription(JointState, '/drill/top_drive/state', on_torque, qos.OBSERVER)
+        node.create_subscription(JointState, '/drill/joint_states', on_joint_states, qos.OBSERVER)
         dead_at: dict[str, float] = {}
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, qos.COMMAND)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         end = time.monotonic() + 60
-        while (not torque or abs(torque[-1][1]) < 3000.0) and time.monotonic() < end:
+        def going() -> bool:   # the torque up; for a controlled stop, the table near its 10 rad/s
+            return bool(torque) and abs(torque[-1][1]) >= 3000.0 and (
+                victim not in ('controller', 'friction_compensator') or (bool(speeds) and speeds[-1][1] > 9.0))
+
+        while not going() and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        assert torque and abs(torque[-1][1]) >= 3000.0, 'the twin never got going'
+        assert going(), 'the twin never got going'
         dead_at.clear()   # a stall of 5 steps before the kill may report a peer dead for a moment
         procs[victim].kill()
         killed = time.monotonic()
         before = abs(torque[-1][1])
         ramp_s = before / DriveParams().safe_torque_ramp
-        while time.monotonic() < killed + ramp_s + 3.0:
+        stopping = victim in ('controller', 'friction_compensator')   # the drive still has the speed
+        wait_s = STOP_WAIT_S if stopping else ramp_s + 3.0
+        while time.monotonic() < killed + wait_s:
             executor.spin_once(timeout_sec=0.05)
         assert set(dead_at) >= reporters, dead_at
         for name in reporters:   # dead after dead_after_steps (5) missed steps, published at once
             late_report[name] = dead_at[name] - killed
-        if victim != 'top_drive':
+        if stopping:
+            table = [w2 for t, w2, _w1 in speeds if t > killed]
+            bit = [w1 for t, _w2, w1 in speeds if t > killed]
+            assert min(table) > -1.0 and min(bit) > -1.0, f'backspin: table {min(table):.2f}, bit {min(bit):.2f} rad/s'
+            last = [abs(v) for t, v in torque if t > killed + wait_s - 1.0]
+            assert last and max(last) < 100.0, f'torque {max(last) if last else None} N m at the end'
+            one_s = [w2 for t, w2, _w1 in speeds if killed + 1.0 < t < killed + 1.2]
+            assert one_s and min(one_s) > 5.0, 'a cut, not a controlled stop: the table lost speed at once'
+        elif victim != 'top_drive':
             late = [abs(v) for t, v in torque if t > killed + ramp_s + 0.5]
             assert late and max(late) < 1.0, f'torque {max(late) if late else None} N m after the ramp'
             # a ramp, not a jump: from the kill on, T2 never falls by more than twice the ramp's step per

@@ -68,8 +68,10 @@ class Device:
     output: Callable[[np.ndarray, np.ndarray, np.ndarray], None]
     commands: tuple[Command, ...] = ()
     finite_state: bool = True                   # a non-finite state after update is a failure
-    # realtime, an input declared dead: (input name, value used last step, records, dt) -> value to use
-    fallback: Callable[[str, float, Records, float], float] | None = None
+    # realtime, an input declared dead: its safe state, made from (records, dt): an object whose
+    # ``inputs(newest, used, dead)`` gives the input vector to use from the newest samples, the vector
+    # used the step before and which inputs are dead, and whose ``reset()`` ends the safe state
+    safe_state: Callable[[Records, float], Any] | None = None
 
     @property
     def output_names(self) -> tuple[str, ...]:

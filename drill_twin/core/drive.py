@@ -18,6 +18,7 @@ import numpy as np
 
 from .device import Device, Records, Signal
 from .plant import TORQUE_BOUND
+from .safe_stop import ControlledStop, SafeStopParams
 from .jit import device_kernel, kernel
 from .spec import ASSUMED, param
 
@@ -65,8 +66,8 @@ class DriveParams:
                               min=0.0, min_exclusive=True)
     current_loop_time_constant: float = param(0.005, 's', 'closed-loop time constant of the current regulator',
                                            ASSUMED, min=1e-5, max=1.0)
-    safe_torque_ramp: float = param(10000.0, 'N m/s', 'safe state: without a live torque command (realtime, '
-                                    'dead input) the command ramps to zero at this rate', 'chosen (a few seconds '
+    safe_torque_ramp: float = param(10000.0, 'N m/s', 'safe state without a live table speed (realtime, dead '
+                                    'input): the torque command ramps to zero at this rate', 'chosen (a few seconds '
                                     'from full torque, as a drive\'s safe torque off ramp)', min=0.0, min_exclusive=True)
     current_loop_rate_hz: float = param(2000.0, 'Hz', 'rate at which the current regulator updates the voltage',
                                      ASSUMED, min=1.0, max=1e6)
@@ -105,19 +106,18 @@ def output(x, p, y):
     y[2] = x[1]
 
 
-def safe_command(name: str, last: float, records: Records, dt: float) -> float:
-    """Dead torque command: ramp the last command to zero at safe_torque_ramp; other inputs are held."""
-    if name != 't2_command':
-        return last
-    step = records[DriveParams].safe_torque_ramp * dt
-    return last - min(step, max(-step, last))
+def controlled_stop(records: Records, dt: float) -> ControlledStop:
+    """The safe state without a live torque command: a controlled stop (drill_twin.core.safe_stop)."""
+    d = records[DriveParams]
+    return ControlledStop(records, dt, torque_limit=d.torque_constant * d.current_limit,
+                          command_ramp=d.safe_torque_ramp)
 
 
 TOP_DRIVE = Device(
     name='top_drive', description='DC motor + current regulator: torque command -> delivered table torque',
-    records=(DriveParams,),
+    records=(DriveParams, SafeStopParams),
     inputs=('t2_command', 'omega2'),
     outputs=(Signal('t2_delivered', 'N m', 'table torque T2 delivered = K I', TORQUE_BOUND),
              Signal('current', 'A', 'armature current I', 1e5), Signal('voltage', 'V', 'armature voltage V_m', 1e5)),
     state=('current', 'voltage'),
-    pack=pack, initial=initial, update=update, output=output, fallback=safe_command)
+    pack=pack, initial=initial, update=update, output=output, safe_state=controlled_stop)

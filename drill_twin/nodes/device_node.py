@@ -6,7 +6,7 @@ outputs, with the number of twin peers each has derived from the wiring. The wir
 (the plant) also publishes ``clock`` (``/drill/clock``) in lockstep and holds step 0 until ``joint_states_subscribers``
 have matched. Device commands (``speed_setpoint``) arrive as std_msgs/Float64 and are checked
 against their parameter's spec. In realtime a device with a dead input applies its safe state
-(``Device.fallback``: the top drive's torque ramp) or, without one, publishes nothing until the
+(``Device.safe_state``: the top drive's controlled stop) or, without one, publishes nothing until the
 input is alive again (fail-silent), so its subscribers' watchdogs see the loss too; the clock source
 (the plant, everyone's time base) runs on instead, on the held input.
 
@@ -65,7 +65,9 @@ class DeviceNode(TwinNode):
         # realtime, an input dead: a device without a safe state (fallback) publishes nothing, except the
         # clock source, whose samples are everyone's time base (silent, it would strand a restarted peer's
         # stamps outside its window for good); it runs on the held input
-        self.fail_silent = not self.lockstep and device.fallback is None and not self.is_clock_source
+        self.fail_silent = not self.lockstep and device.safe_state is None and not self.is_clock_source
+        self.safe = None if device.safe_state is None or self.lockstep else \
+            device.safe_state(self.state.records, self.timing.dt)
         self.clock_listened = lambda: True
         self.ros_clock_pub = self.ros_clock_listened = None
         if self.clock_pub is not None:
@@ -94,6 +96,8 @@ class DeviceNode(TwinNode):
 
     def on_parameters_changed(self, records: dict[type, Any]) -> None:
         self.state.set_records(records)
+        if self.safe is not None:   # new parameters: a safe state under way starts anew with them
+            self.safe = self.device.safe_state(self.state.records, self.timing.dt)
 
     def start_gate_open(self) -> bool:
         return super().start_gate_open() and (
@@ -106,14 +110,15 @@ class DeviceNode(TwinNode):
         return super().start_gate_waiting_for()
 
     def device_inputs(self, inputs: list[Any]) -> list[float]:
-        """The device's input vector from one tuple per port; a dead port's inputs come from the
-        device's fallback (its safe state), applied to what was used the step before."""
+        """The device's input vector from one tuple per port; while a port is dead, from the device's
+        safe state (given what was used the step before)."""
         u = [inputs[m][j] for m, j in self.picks]
-        fallback = self.device.fallback
-        if fallback is not None and not self.lockstep:
-            for i, (m, _j) in enumerate(self.picks):
-                if self.ports[m].dead:
-                    u[i] = fallback(self.device.inputs[i], float(self.state.u[i]), self.state.records, self.timing.dt)
+        if self.safe is not None:
+            dead = [self.ports[m].dead for m, _j in self.picks]
+            if any(dead):
+                return self.safe.inputs(u, self.state.u.tolist(), dead)
+            if self.safe.active:
+                self.safe.reset()
         return u
 
     def publish_step(self, step: int, inputs: list[Any] | None) -> None:
