@@ -57,6 +57,9 @@ class TimingParams:
                                   min=0.0, max=3600.0)
     dead_after_steps: int = param(5, '-', 'realtime: an input without a fresh sample for this many steps is dead '
                                   '(reported; the top drive comes to its safe state)', 'chosen', min=1, max=100000)
+    alive_after_steps: int = param(3, '-', 'realtime: a dead input is alive again only after this many fresh '
+                                   'samples in a row (no flapping dead/alive under a flood or a stall)', 'chosen',
+                                   min=1, max=100000)
     ack_timeout_s: float = param(30.0, 's', 'end of a run: longest wait for every reliable subscriber to acknowledge '
                               'every sample; past it the node reports the loss and exits 1', 'chosen',
                               min=0.0, max=3600.0)

@@ -146,7 +146,7 @@ class RealtimeStepping:
         that, common beside busy cores, still counts: the watchdog must see a stopped peer)."""
         if self.finished or self.error is not None:
             return
-        dead_after = self.timing.dead_after_steps
+        dead_after, alive_after = self.timing.dead_after_steps, self.timing.alive_after_steps
         changed = False
         starting = time.monotonic() - self._started < self.timing.startup_timeout_s
         for p in self.inputs:
@@ -155,14 +155,16 @@ class RealtimeStepping:
             if p.newest_step <= p.used_step:
                 p.misses += 1
                 p.stale += 1
+                p.fresh = 0
                 if not p.dead and p.stale >= dead_after:
                     p.dead = changed = True
                     self.get_logger().error(f'input {p.topic} is dead: no fresh sample for {p.stale} steps')
             else:
-                if p.dead:
-                    changed = True
-                    self.get_logger().info(f'input {p.topic} is alive again')
-                p.stale, p.dead = 0, False
+                p.stale = 0
+                p.fresh += 1
+                if p.dead and p.fresh >= alive_after:
+                    p.dead, changed = False, True
+                    self.get_logger().info(f'input {p.topic} is alive again: {p.fresh} fresh samples in a row')
             p.used_step = p.newest_step
         if changed:   # on /diagnostics at once, not at the next 1 Hz report
             self.diagnostics.publish()

@@ -265,8 +265,12 @@ def main(args: list[str] | None = None) -> int:
     import sys
     from dataclasses import fields
 
-    from .runtime import wants_help
-    if wants_help(sys.argv if args is None else args):   # starts nothing, creates no bag
+    from .runtime import unknown_arguments, wants_help
+    argv = sys.argv if args is None else args
+    if not wants_help(argv) and unknown_arguments(argv) is not None:   # starts nothing, creates no bag
+        print(unknown_arguments(argv), file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    if wants_help(argv):   # starts nothing, creates no bag
         print(__doc__.strip() + '\n\nparameters (--ros-args -p NAME:=VALUE):')
         for cls in (RecorderParams, TimingParams):
             for f in fields(cls):

@@ -70,12 +70,26 @@ def make_executor(context: Any = None) -> Any:
         return rclpy.executors.SingleThreadedExecutor(context=context)
 
 
+def own_arguments(argv: Sequence[str]) -> list[str]:
+    """An executable's own arguments: those before ``--ros-args``."""
+    own = list(argv[1:])
+    return own[:own.index('--ros-args')] if '--ros-args' in own else own
+
+
 def wants_help(argv: Sequence[str]) -> bool:
     """``-h``/``--help`` among an executable's own arguments (before ``--ros-args``)."""
-    own = list(argv[1:])
-    if '--ros-args' in own:
-        own = own[:own.index('--ros-args')]
+    own = own_arguments(argv)
     return '-h' in own or '--help' in own
+
+
+def unknown_arguments(argv: Sequence[str]) -> str | None:
+    """The refusal of an executable's own arguments other than -h/--help (``plant --version`` would
+    otherwise start a live node), or None."""
+    unknown = [a for a in own_arguments(argv) if a not in ('-h', '--help')]
+    if not unknown:
+        return None
+    return (f"error: unknown argument {unknown[0]!r} (expected only -h/--help; ROS arguments go after "
+            "--ros-args, e.g. --ros-args -p NAME:=VALUE --params-file FILE -r __ns:=/NS)")
 
 
 def take_unread(subscriptions: Sequence[tuple[Any, type, Callable[[Any], None]]]) -> int:

@@ -53,6 +53,7 @@ class Input:
     misses: int = 0      # realtime: ticks without a fresh sample, in all
     stale: int = 0       # realtime: ticks without a fresh sample, in a row
     dead: bool = False   # realtime: stale for dead_after_steps
+    fresh: int = 0       # realtime: ticks with a fresh sample, in a row (a dead input revives after alive_after_steps)
 
 
 class TwinNode(LockstepStepping, RealtimeStepping, Node):

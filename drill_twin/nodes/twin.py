@@ -20,8 +20,12 @@ def main(args: list[str] | None = None) -> int:
 def _main(args: list[str] | None) -> int:
     import sys
 
-    from .runtime import wants_help
-    if wants_help(sys.argv if args is None else args):   # starts nothing
+    from .runtime import EXIT_BAD_PARAMETER, unknown_arguments, wants_help
+    argv = sys.argv if args is None else args
+    if not wants_help(argv) and unknown_arguments(argv) is not None:
+        print(unknown_arguments(argv), file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    if wants_help(argv):   # starts nothing
         print(__doc__.strip() + '\n\nusage: ros2 run drill_twin twin [--ros-args --params-file FILE -r __ns:=/NS]\n'
               f"nodes: {', '.join(TWIN.names)} (each: ros2 run drill_twin NODE --help)")
         return 0

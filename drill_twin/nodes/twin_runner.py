@@ -12,7 +12,7 @@ from typing import Sequence
 from ..core.wiring import TWIN, Wiring
 from .bus import IntraProcessBus
 from .device_node import DeviceNode
-from .runtime import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, NodeExit, Runtime, run, wants_help
+from .runtime import EXIT_BAD_PARAMETER, EXIT_ERROR, EXIT_OK, NodeExit, Runtime, run, unknown_arguments, wants_help
 from .scheduling import fifo_every_thread
 from .stepping import TwinNode
 
@@ -125,6 +125,10 @@ def device_main(args: list[str] | None = None) -> int:
         from ..docs import node_help
         print(node_help(name))
         return EXIT_OK
+    refusal = unknown_arguments(argv)
+    if refusal is not None:
+        print(refusal, file=sys.stderr)
+        return EXIT_BAD_PARAMETER
     return run_twin([name], argv)
 
 
