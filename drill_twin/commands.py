@@ -144,12 +144,20 @@ def cmd_repair(args: argparse.Namespace) -> int:
 def _sets(items: list[str]) -> dict[str, dict]:
     """--set node.param=value (YAML value) -> {node: {param: value}}."""
     import yaml
+
+    from .core.config import NODE_RECORDS, _field_names, unknown_parameter
+    from .core.params import TimingParams
     out: dict[str, dict] = {}
     for item in items:
         key, sep, value = item.partition('=')
         node, dot, name = key.partition('.')
         if not sep or not dot or node not in ('friction_compensator', 'controller'):
             raise ConfigError(f'--set {item!r}: expected friction_compensator.NAME=VALUE or controller.NAME=VALUE')
+        if name in _field_names((TimingParams,)):
+            raise ConfigError(f'--set {item!r}: {name} is a timing parameter; a redrive keeps the bag\'s timing')
+        unknown = unknown_parameter([name], _field_names(NODE_RECORDS[node]))
+        if unknown is not None:
+            raise ConfigError(f'--set {item!r}: {node} has no such parameter: {unknown}')
         out.setdefault(node, {})[name] = yaml.safe_load(value)
     return out
 

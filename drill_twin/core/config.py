@@ -18,11 +18,12 @@ Both are checked completely (unknown keys, types, ranges) before anything starts
 """
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import yaml
 
@@ -48,6 +49,20 @@ def _field_names(classes: tuple[type, ...]) -> set[str]:
     return {f.name for cls in classes for f in fields(cls)}
 
 
+ALL_PARAMETERS = frozenset(_field_names((TimingParams, *{c for cs in NODE_RECORDS.values() for c in cs})))
+
+
+def unknown_parameter(names: Iterable[str], allowed: Iterable[str]) -> str | None:
+    """The refusal of the first of ``names`` not in ``allowed``, naming the nearest allowed name; or None."""
+    allowed = sorted(allowed)
+    for name in names:
+        if name not in allowed:
+            near = difflib.get_close_matches(str(name), allowed, n=1, cutoff=0.5)
+            hint = f'did you mean {near[0]!r}?' if near else f"expected one of: {', '.join(allowed)}"
+            return f'unknown parameter {name!r} ({hint})'
+    return None
+
+
 def _load_yaml(path: Path) -> Any:
     try:
         text = Path(path).read_text()
@@ -67,12 +82,24 @@ def node_parameters(path: Path, node: str) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ConfigError(f'{path}: expected a mapping of node names to ros__parameters')
     merged: dict[str, Any] = {}
+    sections = ('recorder', 'replay', *NODES)
+    for key in data:
+        if key != '/**' and str(key).rstrip('/').split('/')[-1] not in sections:
+            near = difflib.get_close_matches(str(key).rstrip('/').split('/')[-1], sections, n=1)
+            raise ConfigError(f"{path}: {key!r} names no node of the twin ("
+                              + (f'did you mean {near[0]!r}?)' if near else f"expected /** or /**/NODE, NODE one of "
+                                 f"{', '.join(sections)})"))
     for key in sorted(data, key=lambda k: k != '/**'):
         section = data[key]
         if not (key == '/**' or str(key).rstrip('/').split('/')[-1] == node):
             continue
         if not isinstance(section, dict) or not isinstance(section.get('ros__parameters'), dict):
             raise ConfigError(f'{path}: {key!r} has no ros__parameters mapping')
+        # /** is for every node: a name of another node's is fine there, a name of no node's is not
+        unknown = unknown_parameter(section['ros__parameters'], ALL_PARAMETERS if key == '/**' else
+                                    _field_names((TimingParams, *NODE_RECORDS[node])))
+        if unknown is not None:
+            raise ConfigError(f'{path}: {key}: {unknown}')
         merged.update(section['ros__parameters'])
     allowed = _field_names((TimingParams, *NODE_RECORDS[node]))
     return {k: v for k, v in merged.items() if k in allowed}

@@ -9,6 +9,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ..core.config import ALL_PARAMETERS, unknown_parameter
 from ..core.params import ParameterError, from_mapping, validate_value
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
@@ -77,10 +78,13 @@ class ParameterBinding:
     def load(self) -> dict[type, Any]:
         unknown = sorted(n for n in getattr(self.node, '_parameter_overrides', {})
                          if n not in self.owner and n not in ROS_OWN and not n.startswith('qos_overrides.'))
-        if unknown:   # a misspelt name in a params file or on the command line would otherwise do nothing
-            self.node.get_logger().warning(
-                f"ignoring parameters this node does not have: {', '.join(unknown)} "
-                f"(it has: {', '.join(sorted(self.owner))})")
+        # a misspelt name in a params file or on the command line would otherwise do nothing: refused,
+        # unless another node of the twin has it (a /** section of a params file is for every node)
+        refusal = unknown_parameter([n for n in unknown if n not in ALL_PARAMETERS], self.owner)
+        if refusal is not None:
+            raise ParameterError(f'{self.node.get_name()}: {refusal}')
+        if unknown:
+            self.node.get_logger().info(f"parameters of other nodes, not this one's: {', '.join(unknown)}")
         for cls in self.classes:
             values = {f.name: _value(self.node.get_parameter(f.name)) for f in fields(cls)}
             self.records[cls] = from_mapping(cls, values)
