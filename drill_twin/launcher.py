@@ -107,11 +107,17 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
                       lockstep=timing.clock_mode == 'lockstep')
     t0 = time.monotonic()
     last_report = [0.0]
+    last_look = [0.0]
     expected = (*TWIN.names, *(('recorder',) if bag_dir is not None else ()))
 
     def watch(seconds: float) -> None:   # the supervisor's pause: spin the monitor, report progress
         monitor.spin(seconds)
         now = time.monotonic()
+        if monitor.newest < 0 or now - last_look[0] > 1.0:   # start-up, then once a second
+            last_look[0] = now
+            foreign = monitor.foreign_twin(expected)
+            if foreign is not None:
+                supervisor.abort(foreign, 2)
         if progress is not None and now - last_report[0] > 1.0:
             last_report[0] = now
             if monitor.newest < 0:   # start-up: say what it waits for

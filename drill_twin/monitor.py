@@ -64,6 +64,20 @@ class Monitor:
         ns = self.node.get_namespace()
         return {name for name, space in self.node.get_node_names_and_namespaces() if space == ns}
 
+    def foreign_twin(self, names: tuple[str, ...]) -> str | None:
+        """Another twin on this domain and namespace: a node of ``names`` that the ROS graph shows
+        twice (this run's and the other's). Its samples would mix with this run's."""
+        import os
+        ns = self.node.get_namespace()
+        seen = [name for name, space in self.node.get_node_names_and_namespaces() if space == ns and name in names]
+        doubled = sorted({n for n in seen if seen.count(n) > 1})
+        if not doubled:
+            return None
+        domain = os.environ.get('ROS_DOMAIN_ID', '0')
+        return (f'another twin is running on ROS_DOMAIN_ID={domain} in namespace {ns} (two nodes {ns}/{doubled[0]}): '
+                'its samples would mix with this run\'s; stop it, or give this run a domain of its own '
+                f'(ROS_DOMAIN_ID=N drill-twin ...) or a namespace (--namespace NAME)')
+
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while True:

@@ -65,6 +65,7 @@ class Supervisor:
         self.messages: list[str] = []
         self.code = 0
         self.signal: int | None = None
+        self.refusal: tuple[str, int] | None = None   # abort(): the run must end now, with this
         self.late: list[str] = []   # observers still running observer_grace_s after the others
 
     def _spawn(self, name: str, cmd: list[str]) -> None:
@@ -75,6 +76,10 @@ class Supervisor:
     def _fail(self, message: str, code: int = 1) -> None:
         self.messages.append(message)
         self.code = self.code or code
+
+    def abort(self, message: str, code: int) -> None:
+        """End the run at the next look (from ``wait``): every process stopped, ``message`` reported."""
+        self.refusal = self.refusal or (message, code)
 
     def run(self) -> int:
         """Run until every process exited or the run must end; returns the exit code (0 done, 1 a
@@ -104,6 +109,9 @@ class Supervisor:
         while True:
             self.wait(0.05)
             now = time.monotonic()
+            if self.refusal is not None:
+                self._fail(*self.refusal)
+                return
             if self.signal is not None or (self.stop_requested and self.stop_requested()):
                 self._fail(f'stopped by signal {self.signal}' if self.signal else 'stopped', 130)
                 return

@@ -477,3 +477,21 @@ def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_p
     second_before = max((k for t, k in result.arrivals if t <= killed[0] - 1.0), default=0)
     print(f'killed at step {at_kill}; a second before: {second_before}; repaired bag: {len(got)} steps')
     assert len(got) >= second_before
+
+
+def test_a_second_twin_on_the_same_domain_and_namespace_is_refused_at_once(tmp_path, ros_domain):
+    """A twin node already runs on this domain in /drill (a realtime plant here): a run there ends
+    at its start with exit 2, naming the domain, the namespace and how to separate them, instead of
+    mixing the other's samples into its own (or timing out a lockstep step 30 s later)."""
+    import subprocess
+    other = subprocess.Popen([str(BIN / 'plant')], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=60.0)
+        result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run')
+    finally:
+        other.terminate()
+        other.wait(30)
+    assert result.exit_code == 2, result.messages
+    text = ' '.join(result.messages)
+    assert f'ROS_DOMAIN_ID={ros_domain}' in text and 'namespace /drill' in text and '--namespace' in text, text
+    assert len(result.samples) < 1000, len(result.samples)   # refused at its start, not at its end
