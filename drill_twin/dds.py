@@ -8,6 +8,8 @@
   ``SYSTEM_DEFAULT`` (rmw_fastrtps's LOCALHOST mode would add shared memory back); on any other range the
   same profile without its localhost-only parts is used (written to drill_twin's cache).
   ``ros2`` tools with the stock settings (SUBNET or LOCALHOST) still discover the twin.
+- ``ROS_LOCALHOST_ONLY=1`` (deprecated, and honoured by rcl over the range, with Fast DDS's shared
+  memory) is removed and taken as ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.
 
 Child processes started by the launcher inherit both. ROS-free: only the environment is touched.
 """
@@ -22,6 +24,7 @@ from .core.cache import cache_dir
 
 PROFILE = Path(__file__).with_name('fastdds_profile.xml')   # localhost only
 RANGE, PROFILES = 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE'
+LOCALHOST_ONLY = 'ROS_LOCALHOST_ONLY'   # deprecated in Jazzy; 1 is taken as the LOCALHOST range
 _LOCALHOST_ONLY = re.compile(r'\n\s*<!-- localhost-only -->.*?<!-- /localhost-only -->', re.S)
 
 
@@ -46,6 +49,9 @@ def configure(env: MutableMapping[str, str] | None = None) -> MutableMapping[str
     """Fill in drill_twin's DDS defaults where ``env`` (default: this process's) has none, or redo
     them for the range it asks for now; returns it. Idempotent."""
     env = os.environ if env is None else env
+    if env.get(LOCALHOST_ONLY, '') == '1':   # rcl still honours it, and over the range: Fast DDS's
+        env.pop(LOCALHOST_ONLY)              # LOCALHOST mode, with shared memory; the same wish, as a range
+        env[RANGE] = 'LOCALHOST'
     profile, wanted = env.get(PROFILES), env.get(RANGE) or 'LOCALHOST'
     if profile == str(PROFILE) and wanted == 'SYSTEM_DEFAULT':
         wanted = 'LOCALHOST'   # as this function set it

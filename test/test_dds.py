@@ -46,11 +46,18 @@ def started_node(env: dict[str, str], domain: int) -> tuple[subprocess.Popen, li
     return proc, sockets, maps
 
 
-@pytest.mark.parametrize('discovery_range, address', [('LOCALHOST', '127.0.0.1'), ('SUBNET', '0.0.0.0')])
+@pytest.mark.parametrize('discovery_range, address', [('LOCALHOST', '127.0.0.1'), ('SUBNET', '0.0.0.0'),
+                                                    ('ROS_LOCALHOST_ONLY=1', '127.0.0.1')])
 def test_a_node_listens_where_its_discovery_range_says_and_maps_no_shared_memory(ros_domain, discovery_range,
                                                                                  address):
+    """ROS_LOCALHOST_ONLY=1 (deprecated; rcl honours it over the range, and rmw_fastrtps then adds
+    shared memory) is the LOCALHOST range too."""
     env = {k: v for k, v in os.environ.items() if k != 'FASTRTPS_DEFAULT_PROFILES_FILE'}   # as a user's shell
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
+    if discovery_range == 'ROS_LOCALHOST_ONLY=1':
+        env['ROS_LOCALHOST_ONLY'] = '1'
+        env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+    else:
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
     proc, sockets, maps = started_node(env, ros_domain)
     try:
         assert len(sockets) >= 2, sockets
