@@ -219,6 +219,10 @@ def main(quick: bool = False) -> int:
         if not any(name.startswith('rosbags') for name in reading):
             print('  (rosbags skipped: not installed; scripts/setup --dev installs it)')
     _realtime(20.0 if quick else 60.0)
+    from .bench_door import main as door_bench
+    from .bench_flood import main as flood_bench
+    door_bench()
+    flood_bench()
     from .study.bench import main as study_bench
     study_bench()
     return 0

@@ -8,6 +8,7 @@ against rclpy's and rosbags' own decoders.
 """
 from __future__ import annotations
 
+import operator
 import struct
 from dataclasses import dataclass
 
@@ -108,6 +109,12 @@ class JointStateLayout:
         self._value_fields = value_fields
         self._n_fields = n_fields
         self.size = len(template)
+        # decode in C: the stamp and values picked, the constant parts compared, as tuples
+        self._pick = operator.itemgetter(*value_fields)
+        const_fields = [i for i, _ in self._consts]
+        self._const_pick = (lambda f: ()) if not const_fields else \
+            (lambda f, i=const_fields[0]: (f[i],)) if len(const_fields) == 1 else operator.itemgetter(*const_fields)
+        self._const_values = tuple(c for _, c in self._consts)
 
     def encode(self, sec: int, nanosec: int, values) -> bytes:
         args: list[object] = [None] * self._n_fields
@@ -127,10 +134,9 @@ class JointStateLayout:
         if len(data) != self.size:
             return None
         fields_ = self._struct.unpack(data)
-        for i, const in self._consts:
-            if fields_[i] != const:
-                return None
-        return tuple(fields_[i] for i in self._value_fields)
+        if self._const_pick(fields_) != self._const_values:
+            return None
+        return self._pick(fields_)
 
 
 def encode_clock(sec: int, nanosec: int) -> bytes:
@@ -138,43 +144,59 @@ def encode_clock(sec: int, nanosec: int) -> bytes:
     return ENCAPSULATION + struct.pack('<iI', sec, nanosec)
 
 
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+
+
 def decode_joint_state(data: bytes | memoryview) -> JointSample:
-    """Parse serialized sensor_msgs/msg/JointState; raises WireError on malformed bytes."""
+    """Parse serialized sensor_msgs/msg/JointState; raises WireError on malformed bytes.
+
+    One pass with precompiled structs and no inner functions: foreign JointStates (and garbage, a
+    flood of it too) come through here, so it is kept cheap. Offsets count from the start of
+    ``data``; CDR aligns from the end of the 4-byte encapsulation header."""
     data = bytes(data)
-    if len(data) < 4 or data[1] != 0x01:
+    end = len(data)
+    if end < 4 or data[1] != 0x01:
         raise WireError('not little-endian CDR (bad encapsulation header)')
-    body = memoryview(data)[4:]
-    pos = 0
-
-    def take(fmt: str, align: int) -> tuple:
-        nonlocal pos
-        pos += _pad(pos, align)
-        size = struct.calcsize(fmt)
-        if pos + size > len(body):
-            raise WireError(f'truncated at byte {pos + 4} of {len(data)}')
-        out = struct.unpack_from(fmt, body, pos)
-        pos += size
-        return out
-
-    def string() -> str:
-        nonlocal pos
-        (n,) = take('<I', 4)
-        if n == 0 or pos + n > len(body):
-            raise WireError(f'bad string length {n} at byte {pos}')
-        s = bytes(body[pos:pos + n - 1]).decode('utf-8', errors='replace')
+    if end < 12:
+        raise WireError(f'truncated at byte 4 of {end}')
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    pos, strings, want, counted = 12, [], 1, False   # the frame id, then the names
+    while len(strings) < want:
+        pos += -pos & 3
+        if pos + 4 > end:
+            raise WireError(f'truncated at byte {pos} of {end}')
+        (n,) = _U32.unpack_from(data, pos)
+        pos += 4
+        if n == 0 or pos + n > end:
+            raise WireError(f'bad string length {n} at byte {pos - 4}')
+        strings.append(data[pos:pos + n - 1].decode('utf-8', errors='replace'))
         pos += n
-        return s
-
-    sec, nanosec = take('<iI', 4)
-    frame_id = string()
-    (count,) = take('<I', 4)
-    if count > len(body):
-        raise WireError(f'bad name count {count}')
-    names = tuple(string() for _ in range(count))
+        if not counted:
+            counted = True
+            pos += -pos & 3
+            if pos + 4 > end:
+                raise WireError(f'truncated at byte {pos} of {end}')
+            (count,) = _U32.unpack_from(data, pos)
+            pos += 4
+            if count > end - 4:
+                raise WireError(f'bad name count {count}')
+            want += count
     arrays = []
     for _ in range(3):
-        (c,) = take('<I', 4)
-        if c * 8 > len(body):
+        pos += -pos & 3
+        if pos + 4 > end:
+            raise WireError(f'truncated at byte {pos} of {end}')
+        (c,) = _U32.unpack_from(data, pos)
+        pos += 4
+        if c * 8 > end - 4:
             raise WireError(f'bad array length {c}')
-        arrays.append(take(f'<{c}d', 8) if c else ())
-    return JointSample(sec, nanosec, frame_id, names, *arrays)
+        if c:
+            pos += -(pos - 4) & 7
+            if pos + 8 * c > end:
+                raise WireError(f'truncated at byte {pos} of {end}')
+            arrays.append(struct.unpack_from(f'<{c}d', data, pos))
+            pos += 8 * c
+        else:
+            arrays.append(())
+    return JointSample(sec, nanosec, strings[0], tuple(strings[1:]), *arrays)

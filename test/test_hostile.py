@@ -3,7 +3,6 @@ lockstep run changes nothing and is counted on /diagnostics; any node or the rec
 loses nothing; a dead controller in realtime is reported and the drive's torque ramps to zero."""
 from __future__ import annotations
 
-import math
 import os
 import signal
 import threading
@@ -16,30 +15,13 @@ import pytest
 from conftest import BIN, ROOT, pids_with
 from drill_twin.core.config import load_scenario, resolve, with_timing
 from drill_twin.core.wiring import TWIN
-from drill_twin.interface.qos import OBSERVER as OBSERVER_QOS
+from drill_twin.bench_flood import Flooder
 from drill_twin.launcher import run_scenario
-from drill_twin.wire import encode_joint_state
 
 REFERENCE = np.load(ROOT / 'test' / 'fixtures' / 'reference_100hz.npz')
 SIGNALS = [str(s) for s in REFERENCE['signals']]
 REASONS = {'malformed', 'non_finite', 'stamp'}
 JS_COLUMNS = [SIGNALS.index(s) for s in ('phi2', 'phi1', 'omega2', 'omega1', 't2_applied', 't_lob')]
-
-
-def garbage(topic, k: int, now_ns: int | None = None) -> list[bytes]:
-    """Messages every door must refuse: NaN and infinities at a step's stamp, a layout that does not
-    match its joints, far-future and negative stamps (with values far out of bounds). The step's stamp
-    is step ``k``'s (lockstep), or with ``now_ns`` (realtime) the grid step at that ROS time or one or
-    two after it, which a realtime door admits by its stamp."""
-    stamp_ns = k * 10_000_000 if now_ns is None else (now_ns // 10_000_000 + k % 3) * 10_000_000
-    sec, nsec = divmod(stamp_ns, 1_000_000_000)
-    n = len(topic.joints)
-    fields = lambda v: [[v] * n if getattr(topic, f) else [] for f in ('position', 'velocity', 'effort')]  # noqa
-    return [encode_joint_state(sec, nsec, '', list(topic.joints), *fields(float('nan'))),
-            encode_joint_state(sec, nsec, '', list(topic.joints), *fields(float('-inf'))),
-            encode_joint_state(sec, nsec, '', [*topic.joints, 'extra'], [1.0], [2.0], [3.0]),
-            encode_joint_state(sec + 10_000, nsec, '', list(topic.joints), *fields(1e308)),
-            encode_joint_state(-100, 0, '', list(topic.joints), *fields(1e308))]
 
 
 def refused(diagnostics: dict[str, dict[str, str]], name: str) -> set[str]:
@@ -49,93 +31,19 @@ def refused(diagnostics: dict[str, dict[str, str]], name: str) -> set[str]:
             if k.split()[-1] in ('malformed', 'non_finite', 'stamp') and int(v) > 0}
 
 
-class Flooder(threading.Thread):
-    """A hostile node in this process: garbage on every twin topic, and /diagnostics collected. It
-    is the run's observer (``observers: 1``): it subscribes to every twin topic, which lets the run
-    start, only once every twin node has reported refusing all three kinds of garbage, so the
-    garbage provably reached every node and the whole run is stepped under the flood."""
+def every_node_refused_all_kinds(diagnostics: dict[str, dict[str, str]]) -> bool:
+    """The lockstep flood's gate: the run starts (the flooder observes) only once every twin node has
+    reported refusing all three kinds of garbage, so the garbage provably reached every node and the
+    whole run is stepped under the flood."""
+    return all(refused(diagnostics, n) == REASONS for n in TWIN.names)
 
-    def __init__(self, pause_s: float = 0.02, gate: bool = True, flood_from_s: float | None = None,
-                 flood_for_s: float = 0.0) -> None:
-        super().__init__(daemon=True)
-        self.pause_s = pause_s   # 25 messages a round: ~1000 a second
-        self.gate = gate         # observe (let a lockstep run start) once every node refused garbage
-        # realtime: flood for flood_for_s [s] of wall time once joint_states' stamps are flood_from_s past
-        # the first one seen (the run's own time, however late it starts)
-        self.flood_from_s = flood_from_s
-        self.flood_for_s = flood_for_s
-        self.flood_began_at_step: int | None = None
-        self.flooding = threading.Event()
-        self.flooding.set()
-        self.stop = threading.Event()
-        self.ready = threading.Event()
-        self.sent = 0
-        self.observing_at = -1   # messages sent when the flooder began to observe (let the run start)
-        self.diagnostics: dict[str, dict[str, str]] = {}
 
-    def run(self) -> None:
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import JointState
-
-        from drill_twin.nodes import qos
-        context = rclpy.Context()
-        rclpy.init(context=context)
-        node = rclpy.create_node('flooder', namespace='drill', context=context)
-        pubs = [(t, node.create_publisher(JointState, t.name, qos.COMMAND)) for t in TWIN.topics]
-
-        def on_diag(msg) -> None:
-            for s in msg.status:
-                self.diagnostics[s.hardware_id] = {kv.key: kv.value for kv in s.values}
-
-        node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos.COMMAND)
-        first_stamp: list[float] = []   # of joint_states [s]
-        flood_ends = [math.inf]
-
-        def on_joint_states(msg) -> None:
-            stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-            first_stamp[:] = first_stamp or [stamp]
-            run_s = stamp - first_stamp[0]
-            if self.flood_began_at_step is None and run_s >= self.flood_from_s:
-                self.flood_began_at_step = round(run_s / 0.01)
-                flood_ends[0] = time.monotonic() + self.flood_for_s
-                self.flooding.set()
-
-        if self.flood_from_s is not None:
-            keep_last = qos.profile(replace(OBSERVER_QOS, history='keep_last', depth=1))
-            node.create_subscription(JointState, 'joint_states', on_joint_states, keep_last)
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        self.ready.set()
-        k = 0
-        observing = []
-        while not self.stop.is_set():
-            if self.gate and not observing and all(refused(self.diagnostics, n) == REASONS for n in TWIN.names):
-                self.observing_at = self.sent
-                keep_last = qos.profile(replace(OBSERVER_QOS, history='keep_last', depth=1))
-                observing = [node.create_subscription(JointState, t.name, lambda m: None, keep_last)
-                             for t in TWIN.topics]
-                observing.append(node.create_subscription(Clock, 'clock', lambda m: None, keep_last))
-            for topic, pub in pubs if self.flooding.is_set() else ():
-                for data in garbage(topic, k, time.time_ns() if self.flood_from_s is not None else None):
-                    pub.publish(data)
-                    self.sent += 1
-            k += 7
-            executor.spin_once(timeout_sec=0.0)
-            if time.monotonic() > flood_ends[0]:
-                self.flooding.clear()
-            time.sleep(self.pause_s)
-        end = time.monotonic() + 1.5   # the last diagnostics
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+RATE = 250.0   # garbage messages a second on each topic (five kinds in turn)
 
 
 def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_path, ros_domain):
     scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=20.0)
-    flood = Flooder()
+    flood = Flooder(RATE, gate=every_node_refused_all_kinds)
     flood.start()
     assert flood.ready.wait(30)
     try:
@@ -150,6 +58,9 @@ def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_pa
     assert result.samples[:, 1:].tobytes() == ref.tobytes()          # bit for bit as without the flood
     for name in TWIN.names:
         assert refused(flood.diagnostics, name) == REASONS, name
+        # the source named: the nodes publishing on its input topics, the flooder among them
+        assert any(k.endswith(' publishers') and '/drill/flooder' in v
+                   for k, v in flood.diagnostics[f'/drill/{name}'].items()), flood.diagnostics[f'/drill/{name}']
     for log in (tmp_path / 'run').glob('*.log'):
         assert 'Traceback' not in log.read_text(), log
 
@@ -174,8 +85,7 @@ def test_a_flood_during_a_realtime_run_is_refused_and_no_garbage_reaches_the_rig
     Load cannot fail it: inputs are declared dead only after 0.5 s without a sample (so a stall does
     not start the drive's safe ramp), and a held input holds the torque."""
     scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=20.0)
-    flood = Flooder(gate=False, flood_from_s=FLOOD_FROM_STEP * 0.01, flood_for_s=5.0)
-    flood.flooding.clear()
+    flood = Flooder(RATE, flood_from_s=FLOOD_FROM_STEP * 0.01, flood_for_s=5.0)
     flood.start()
     assert flood.ready.wait(30)
     try:

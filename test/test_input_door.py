@@ -91,3 +91,22 @@ def test_a_device_state_never_goes_non_finite(name, inputs):
                 pytest.fail(f'{name}: bounded finite inputs {u} made the state non-finite')
             np.testing.assert_array_equal(state.x, before)   # refused: the state is unchanged
         assert np.isfinite(state.x).all() and np.isfinite(state.y).all()
+
+
+def test_past_the_flood_guard_a_message_is_dropped_undecoded_until_the_next_tick():
+    topic = TWIN.carrier('omega1')
+    door = Door(topic, ('omega1',), (1000.0,), 10_000_000, Counter(), guard=2)
+    good = encode_joint_state(0, 10_000_000, '', list(topic.joints), [0.0, 0.0], [1.0, 2.0], [0.0, 0.0])
+    ok = lambda k: True  # noqa: E731
+    assert [door.admit(good, ok) for _ in range(3)] == [(1, (2.0,)), (1, (2.0,)), None]
+    assert door.counts == Counter({(topic.name, 'flood'): 1})
+    door.new_tick()
+    assert door.admit(good, ok) == (1, (2.0,))
+    assert Door(topic, ('omega1',), (1000.0,), 10_000_000, Counter()).guard is None   # lockstep: no guard
+
+
+def test_the_benchmark_times_every_kind_of_garbage_refused():
+    from drill_twin.bench_door import door_costs
+    costs = door_costs(repeats=50)   # it checks that each message was refused, not clamped or admitted
+    assert set(costs) == {'NaN', '-inf', 'mis-sized', 'future stamp', 'negative stamp', 'past the flood guard'}
+    assert all(0 < s < 1.0 for s in costs.values())

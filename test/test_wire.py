@@ -60,3 +60,28 @@ def test_malformed_bytes_raise(data):
 def test_clock_bytes_decode_in_rosbags():
     msg = TYPESTORE.deserialize_cdr(encode_clock(61, 990000000), 'rosgraph_msgs/msg/Clock')
     assert (msg.clock.sec, msg.clock.nanosec) == (61, 990000000)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+
+TEXT = st.text(alphabet=st.characters(codec='utf-8', exclude_characters='\x00'), max_size=9)
+FLOATS = st.floats(allow_nan=False, width=64)
+
+
+@settings(max_examples=300, deadline=None)
+@given(frame=TEXT, names=st.lists(TEXT, max_size=4), pos=st.lists(FLOATS, max_size=5),
+       vel=st.lists(FLOATS, max_size=5), eff=st.lists(FLOATS, max_size=5), cut=st.integers(0, 400))
+def test_the_general_decoder_reads_what_rclpy_writes_and_refuses_any_truncation(frame, names, pos, vel, eff, cut):
+    """Any JointState rclpy serializes (every string length and array length, so every alignment) is
+    read back as rclpy wrote it; every shorter prefix of it is refused as malformed."""
+    msg = JointState(name=names, position=pos, velocity=vel, effort=eff)
+    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = -7, 123, frame
+    data = serialize_message(msg)
+    got = decode_joint_state(data)
+    assert (got.sec, got.nanosec, got.frame_id, list(got.name)) == (-7, 123, frame, names)
+    assert (list(got.position), list(got.velocity), list(got.effort)) == (pos, vel, eff)
+    short = data[:min(cut, len(data) - 1)]
+    if len(short) < len(data) - 3:   # CDR may end in padding that no field needs
+        with pytest.raises(WireError):
+            decode_joint_state(short)

@@ -57,6 +57,10 @@ class TimingParams:
                                   min=0.0, max=3600.0)
     dead_after_steps: int = param(5, '-', 'realtime: an input without a fresh sample for this many steps is dead '
                                   '(reported; the top drive comes to its safe state)', 'chosen', min=1, max=100000)
+    flood_guard_per_step: int = param(20, '-', 'realtime: messages an input topic may bring between two ticks; '
+                                      'past this many (a flood) they are dropped before they are decoded and '
+                                      'counted as flood on /diagnostics', 'chosen: 20x the rate, so that a flood '
+                                      'costs a bounded share of a core', min=1, max=100000)
     alive_after_steps: int = param(3, '-', 'realtime: a dead input is alive again only after this many fresh '
                                    'samples in a row (no flapping dead/alive under a flood or a stall)', 'chosen',
                                    min=1, max=100000)

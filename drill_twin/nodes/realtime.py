@@ -63,6 +63,7 @@ class RealtimeStepping:
         if due <= now < grace_end and self._awaiting_a_sample():
             return grace_end - now   # a message wakes the spin earlier
         if now >= due:
+            self.lag_s = max(self.lag_s, now - due)   # on /diagnostics: the worst since its last report
             if now - due > MAX_CATCH_UP_S:   # far behind: re-anchor rather than burst
                 self.overruns += 1
                 self.get_logger().warning(f'realtime overrun at tick {self._ticks}: {now - due:.3f} s behind; restarting '
@@ -150,6 +151,8 @@ class RealtimeStepping:
         changed = False
         starting = time.monotonic() - self._started < self.timing.startup_timeout_s
         for p in self.inputs:
+            if p.door is not None:
+                p.door.new_tick()   # its flood guard counts from this tick
             if (p.newest is None and starting) or (catching_up and p.newest_step <= p.used_step):
                 continue   # not heard yet (a peer still starting), or no chance to be: neither held nor stale
             if p.newest_step <= p.used_step:

@@ -15,6 +15,7 @@ turns the result back into messages. The stepping rule is the core's schedule
 """
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter
 from dataclasses import dataclass
@@ -54,6 +55,7 @@ class Input:
     stale: int = 0       # realtime: ticks without a fresh sample, in a row
     dead: bool = False   # realtime: stale for dead_after_steps
     fresh: int = 0       # realtime: ticks with a fresh sample, in a row (a dead input revives after alive_after_steps)
+    door: Any = None     # its input door (none for a composed twin's own samples)
 
 
 class TwinNode(LockstepStepping, RealtimeStepping, Node):
@@ -101,7 +103,9 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         port = Input(topic=self.resolve_topic_name(topic.name), signals=signals, by_step={})
         period = self.period_ns
         index = [2 + topic.signals.index(s) for s in signals]
-        door = Door(topic, signals, bounds, period, self.door_counts, port.topic)
+        door = Door(topic, signals, bounds, period, self.door_counts, port.topic,
+                    guard=None if self.lockstep else self.timing.flood_guard_per_step)
+        port.door = door
         step_ok = self._lockstep_step_ok(port) if self.lockstep else self._realtime_step_ok(port)
 
         def on_sample(k: int, values: tuple) -> None:
@@ -114,10 +118,15 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
                 port.by_step.setdefault(k, values)   # the first sample of a step wins
                 self._advance_lockstep()
 
+        warned_at = [-math.inf]
+
         def on_message(data: bytes) -> None:
             admitted = door.admit(data, step_ok)
             if admitted is None:
-                self.get_logger().warning(f'input refused: {door.last_problem}', throttle_duration_sec=5.0)
+                now = time.monotonic()   # the logger's own throttle costs more than the door
+                if now - warned_at[0] >= 5.0:
+                    warned_at[0] = now
+                    self.get_logger().warning(f'input refused: {door.last_problem}')
                 return
             on_sample(*admitted)
 
@@ -195,6 +204,7 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     def start(self) -> None:
         """Publish step 0 (in lockstep once the start gate is open) and, in realtime, start the clock."""
         self.last_progress = time.monotonic()
+        self.lag_s = 0.0   # realtime: how late the latest tick ran after its deadline, at worst since the last report
         self.diagnostics = InputDiagnostics(self)
         self.create_timer(1.0, self.diagnostics.publish)
         if not self.lockstep:
