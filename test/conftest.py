@@ -1,9 +1,12 @@
-"""Shared fixtures: every test that touches DDS gets a ROS domain of its own."""
+"""Shared fixtures: every test that touches DDS gets a ROS domain of its own; tests that start ROS
+nodes or other processes are marked ``live`` (``scripts/run-tests --quick`` leaves them out)."""
 from __future__ import annotations
 
+import inspect
 import itertools
 import os
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -15,6 +18,57 @@ dds.configure()   # drill_twin's Fast DDS profile for the test process too (its 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 _domains = itertools.count()
+
+
+# What starts a process, by the names a test's code (or a helper or fixture of its module) uses.
+PROCESS_NAMES = frozenset({'subprocess', 'Popen', 'BIN', 'executable', 'LocalCluster', 'run_scenario'})
+# Pure tests over about 5 s of CPU each (numba compiles, long monolithic sweeps), measured 2026-12-17:
+# left out of the quick mode with ``live``. A node id, or a prefix of one.
+SLOW = ('test_report_claims.py::', 'test_integrator.py::test_integrator_tracks_reference_through_stick_slip',
+        'test_adding_a_device.py::test_monolithic_loop_runs_the_new_device')
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line('markers', 'live: starts ROS nodes, DDS participants or other processes '
+                                       '(marked by conftest; deselect with -m "not live")')
+    config.addinivalue_line('markers', 'slow: a pure test over about 5 s of CPU (listed in conftest.SLOW)')
+
+
+def _names(func, seen: set) -> set[str]:
+    """Global and attribute names ``func`` uses, with those of the same-module functions it calls."""
+    code = getattr(func, '__code__', None)
+    if code is None or code in seen:
+        return set()
+    seen.add(code)
+    names, stack = set(), [code]
+    while stack:
+        c = stack.pop()
+        names.update(c.co_names)
+        stack += [k for k in c.co_consts if isinstance(k, types.CodeType)]
+    g = func.__globals__
+    for n in list(names):
+        f = g.get(n)
+        if inspect.isfunction(f) and f.__module__ == func.__module__:
+            names |= _names(f, seen)
+    return names
+
+
+def starts_processes(item: pytest.Item) -> bool:
+    """A test that gets a ROS domain, or whose code or fixtures name a way of starting a process."""
+    if 'ros_domain' in getattr(item, 'fixturenames', ()):
+        return True
+    seen: set = set()
+    funcs = [getattr(item, 'function', None)]
+    funcs += [d.func for defs in getattr(item, '_fixtureinfo').name2fixturedefs.values() for d in defs]
+    return any(_names(f, seen) & PROCESS_NAMES for f in funcs if f is not None)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if starts_processes(item):
+            item.add_marker(pytest.mark.live)
+        elif item.nodeid.removeprefix('test/').startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
 
 
 def next_domain() -> int:

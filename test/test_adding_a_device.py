@@ -8,7 +8,6 @@ for bit.
 from __future__ import annotations
 
 import subprocess
-import sys
 import time
 from dataclasses import dataclass, replace
 

@@ -156,7 +156,6 @@ def test_a_bag_from_before_the_observer_is_read_with_the_signals_it_carries(tmp_
 def test_a_monolithic_run_written_as_a_bag_equals_the_recorded_four_process_run(tmp_path, ros_domain):
     """`drill-twin monolithic --bag` and `drill-twin run` (four processes, recorded) of the same 10 s: every
     column drill_twin.load gives is equal bit for bit, and rosbags reads the monolithic bag's topics."""
-    import numpy as np
     import yaml
     from rosbags.highlevel import AnyReader
     import drill_twin

@@ -1,7 +1,6 @@
 """Each bad input gets one line naming the file and the problem, and a non-zero exit; never a traceback."""
 from __future__ import annotations
 
-import shutil
 import subprocess
 from pathlib import Path
 

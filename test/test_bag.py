@@ -22,9 +22,9 @@ from drill_twin.core.config import load_scenario, resolve
 from drill_twin.launcher import run_scenario
 from drill_twin.core.wiring import TWIN
 from drill_twin.interface.topics import layout
+from drill_twin.wire import encode_clock
 
 JOINT_STATES = layout(TWIN.carrier('omega1'))
-from drill_twin.wire import encode_clock
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 QOS = [qos_profile('keep_last', 2000, 'reliable', 'transient_local')]

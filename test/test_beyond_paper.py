@@ -7,14 +7,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import yaml
 
-from drill_twin.core.config import load_scenario, resolve, twin_config
+from drill_twin.core.config import load_scenario, resolve
 from drill_twin.core.params import ControllerParams, NoiseParams
 from drill_twin.core.twin import TwinConfig, run_monolithic
 from drill_twin.core.wiring import TWIN
 from drill_twin.launcher import run_scenario
-from drill_twin.study.cells import FAIR, cell_config
+from drill_twin.study.cells import cell_config
 from drill_twin.study.spec import Cell, parse
 
 SPEC = parse({'study': {'name': 't', 'duration_s': 150.0}})   # noise 0.05 rad/s, 50 N m, seed 1
