@@ -1,4 +1,4 @@
-# Issue 7's confirmation: the best surface-only controller (lqr on the observer) in realtime, with the
+# On the twin: the best surface-only controller (lqr on the observer) in realtime, with the
 # study's measurement noise and limits, step to 10 rad/s.
 scenario:
   name: surface_lqr_realtime

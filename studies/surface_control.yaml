@@ -1,4 +1,4 @@
-# Issue 7's map: can a controller that sees only the surface (Omega2, T2 with noise) keep the bit out of
+# The surface-control map: can a controller that sees only the surface (Omega2, T2 with noise) keep the bit out of
 # stick-slip at every speed and rock? 30 speeds x 5 rocks x 4 controllers x 2 estimates = 1200 cells.
 study:
   name: surface_control

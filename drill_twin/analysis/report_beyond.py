@@ -17,7 +17,7 @@ from ..study.spec import load
 from .fmt import num
 
 SURFACE_ONLY = ('soft_torque', 'z_torque', 'lqr')
-GOAL_RAD_S = (0.5, 15.0)   # issue 7: stick-slip free at every Omega_ref in this range
+GOAL_RAD_S = (0.5, 15.0)   # the surface-control goal: stick-slip free at every Omega_ref in this range
 
 
 def _band(values: list[float], grid: list[float]) -> str:
@@ -117,7 +117,7 @@ def section(out_dir: Path, progress: bool = False) -> list[str]:
               f"- Best surface-only controller: **{best_key[0]}** on the observer, free at {_band(band, grid)} rad/s for every "
               f"rock against the paper's PI + model compensation at {_band(free_band(paper), grid)} rad/s "
               f"(the paper's PI reads the true Ω1).",
-              f"- Issue 7's goal (free at every Ω_ref from {num(GOAL_RAD_S[0])} to {num(GOAL_RAD_S[1], 'rad/s')}): "
+              f"- The surface-control goal (free at every Ω_ref from {num(GOAL_RAD_S[0])} to {num(GOAL_RAD_S[1], 'rad/s')}): "
               + ('**met**.' if not missed else f"**not met** at {_band(missed, grid)} rad/s, where the worst severity is "
                  f"{num(max(r['severity'] for r in best if r['omega_ref_rad_s'] in missed))} and the lowest Ω1 "
                  f"{num(min(r['min_omega1_late_rad_s'] for r in best if r['omega_ref_rad_s'] in missed), 'rad/s')}."),

@@ -34,7 +34,7 @@ class CompensatorParams:
     """Where the friction estimate comes from."""
 
     mode: str = param('model', '-', "'model': T_lob of the friction model at the true Omega1 (paper); "
-                      "'observer': Kalman filter on Omega2 and T2 measured; 'off': 0", 'seed, Section 3; issue 7',
+                      "'observer': Kalman filter on Omega2 and T2 measured; 'off': 0", 'seed, Section 3; observer: design',
                       choices=COMPENSATOR_MODES, runtime=True)
 
 

@@ -54,8 +54,8 @@ class NoiseParams:
     Off by default (the paper's scenarios); the studies run with 0.05 rad/s and 50 N m."""
 
     sigma_omega2: float = param(0.0, 'rad/s', 'standard deviation of the noise on the measured table speed',
-                                'issue 7: studies use 0.05', min=0.0, max=100.0)
+                                'assumption: studies use 0.05', min=0.0, max=100.0)
     sigma_t2: float = param(0.0, 'N m', 'standard deviation of the noise on the measured table torque',
-                            'issue 7: studies use 50', min=0.0, max=1e5)
+                            'assumption: studies use 50', min=0.0, max=1e5)
     noise_seed: int = param(1, '-', 'seed of the noise generator (same seed, same noise)', 'chosen',
                             min=0, max=2**31 - 1)

@@ -32,8 +32,8 @@ class ObserverParams:
                                        '(larger: tracks friction changes faster, passes more noise)',
                                        'chosen (studies)', min=0.0, min_exclusive=True, max=1e7)
     observer_sigma_omega2: float = param(0.05, 'rad/s', 'measurement noise of Omega2 the filter assumes',
-                                         'issue 7', min=0.0, min_exclusive=True, max=100.0)
-    observer_sigma_t2: float = param(50.0, 'N m', 'noise of the measured T2 the filter assumes', 'issue 7',
+                                         'design', min=0.0, min_exclusive=True, max=100.0)
+    observer_sigma_t2: float = param(50.0, 'N m', 'noise of the measured T2 the filter assumes', 'design',
                                      min=0.0, min_exclusive=True, max=1e5)
 
 

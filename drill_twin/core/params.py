@@ -41,7 +41,7 @@ class TimingParams:
     rate_hz: float = param(100.0, 'Hz', 'exchange rate of all nodes', 'seed: 100 Hz chosen here',
                         min=1.0, max=10000.0)
     clock_mode: str = param('realtime', '-', "'lockstep': simulation time, every step once, as fast as possible; "
-                         "'realtime': wall clock at rate_hz", 'issue 2', choices=CLOCK_MODES)
+                         "'realtime': wall clock at rate_hz", 'design', choices=CLOCK_MODES)
     duration_s: float = param(0.0, 's', 'simulated time after which the node stops (0: run until stopped)',
                            'scenario', min=0.0, max=1e7)
     step_timeout_s: float = param(5.0, 's', 'lockstep: longest wall-time wait for one step input',

@@ -5,7 +5,7 @@ Metrics, over a run of duration T (each column's unit in its name):
 - ``severity``: stick-slip severity (max - min) / (2 mean) of Omega1 over the last 50 s;
 - ``stuck_fraction``: share of the last 50 s with |Omega1| < 0.1 rad/s;
 - ``min_omega1_late_rad_s``, ``mean_omega1_late_rad_s``: lowest and mean Omega1 over the last 50 s;
-- ``stick_slip_free``: min_omega1_late >= 0.1 rad/s and severity < 0.1 (issue 7's criterion), at the
+- ``stick_slip_free``: min_omega1_late >= 0.1 rad/s and severity < 0.1 (the study's criterion), at the
   setpoint: the late mean within TRACKING (5 %) of Omega_ref (a bit held calm at another speed is not free);
 - ``settling_time_s``: time until Omega1 last leaves Omega_ref +- 5 %; nan = not settled (outside the band
   in the last second);

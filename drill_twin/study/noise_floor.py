@@ -4,7 +4,7 @@ measures the table speed can hold the bit.
 - The information bound (:func:`information_bound`). Take the best estimate of the bit speed from the
   noisy table speed, on the string linearised with the rock's own friction slope and nothing else
   unknown. Omega1 is that estimate plus an error independent of everything measured, so no controller,
-  linear or not, holds the variance of Omega1 below the error's. :func:`bound_severity` gives issue 7's
+  linear or not, holds the variance of Omega1 below the error's. :func:`bound_severity` gives the study's
   severity of that error alone over many 50 s windows. The bound depends on the noise density
   sigma^2 dt, not on sigma alone: the same sigma a sample at a faster rate is less noise.
 - The oracle (:func:`design`, :func:`simulate`). It is the minimum-variance controller (LQG with nearly
@@ -12,7 +12,7 @@ measures the table speed can hold the bit.
   step late) and no torque limit. It runs on the twin's plant device: the twin's integrator, friction
   curve and noise generator (white, ``sigma_omega2`` a sample at the twin's rate, as in the studies).
 
-Where the oracle reaches the bound and both stay above issue 7's 0.1, the goal is out of reach at that
+Where the oracle reaches the bound and both stay above the study's 0.1, the goal is out of reach at that
 noise for any surface-only controller.
 
 Units: SI (rad, rad/s, N m, s); ``rho`` weighs torque [1/(N m)^2] against the bit speed [s^2/rad^2].
@@ -151,7 +151,7 @@ def information_bound(s: DrillstringParams, rock: FrictionParams, omega_ref: flo
 
 def bound_severity(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
                    windows: int = 1000, seed: int = 0) -> np.ndarray:
-    """Issue 7's severity of the bound's error alone over ``windows`` independent LATE_S windows: the
+    """The stick-slip severity of the bound's error alone over ``windows`` independent LATE_S windows: the
     filter's a-posteriori error e_k+1 = (I - L c)(A e_k) - L v_k+1, started in its steady state."""
     a, gain, p = _bound_filter(s, rock, omega_ref, dt, sigma_omega2)
     m = a - np.outer(gain, a[2, :])
@@ -178,14 +178,14 @@ class Floor:
     predicted_std_rad_s: float
     bound_std_rad_s: float    # the information bound: no controller gets the std of Omega1 below it
     bound_severity_median: float      # severity of the bound's error alone, over 1000 windows
-    bound_share_below_goal: float     # ... the share of those windows below SEVERITY_MAX (issue 7's goal)
+    bound_share_below_goal: float     # ... the share of those windows below SEVERITY_MAX (the study's goal)
     rho: float
 
 
 def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_hz: float = 100.0,
           seeds: tuple[int, ...] = (1, 2, 3), duration_s: float = 150.0,
           s: DrillstringParams = DrillstringParams(), nominal: FrictionParams = FrictionParams()) -> Floor:
-    """The least stick-slip severity (issue 7's metric, last LATE_S of ``duration_s``) of the oracle at
+    """The least stick-slip severity (the study's metric, last LATE_S of ``duration_s``) of the oracle at
     one cell: the best of its designs ``RHOS`` by worst seed."""
     rock = replace(nominal, t_d=nominal.t_d * t_d_scale)
     dt = 1.0 / rate_hz

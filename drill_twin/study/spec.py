@@ -33,7 +33,7 @@ KEYS = {'name', 'description', 'duration_s', 'rate_hz', 'omega_ref', 't_d_scale'
 MAX_CELLS = 10_000_000
 MAX_STEPS = 2_000_000          # steps per cell (about 0.5 GB of trajectory)
 MIN_DURATION_S = 60.0          # [s] the metrics read the last 50 s and the estimates after 10 s
-# every controller of a study gets the same limits unless its controller_params say otherwise (issue 7)
+# every controller of a study gets the same limits unless its controller_params say otherwise (a fair comparison)
 FAIR = {'torque_min': -10000.0, 'torque_max': 10000.0, 'setpoint_ramp': 1.0, 'saturation_tolerance': 1000.0}
 
 
