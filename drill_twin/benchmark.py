@@ -1,6 +1,6 @@
 """``drill-twin benchmark``: real-time factors of the paper scenario, three ways.
 
-Numbers, not tests: the README quotes what this prints, with the machine it ran on.
+Numbers, not tests: docs/benchmarks/ quotes what this prints, with the machine it ran on.
 """
 from __future__ import annotations
 

@@ -1,8 +1,12 @@
-"""Generated documentation: the README's parameter and interface tables, from the parameter specs and
-the wiring table (``python -m drill_twin.docs`` prints both; the tests hold the README to them)."""
+"""Generated documentation: the parameter and interface tables (docs/parameters.md, docs/interface.md) from
+the parameter specs and the wiring table, and the CLI's verbs and options (README.md, docs/cli.md) from its
+parser. ``python -m drill_twin.docs --write`` rewrites every generated block; the tests hold the files to it."""
 from __future__ import annotations
 
+import argparse
 from dataclasses import fields
+from pathlib import Path
+from typing import Callable
 
 from .core.config import NODE_RECORDS
 from .core.params import TimingParams
@@ -80,18 +84,83 @@ def node_help(name: str, wiring: Wiring = TWIN) -> str:
     return '\n'.join(lines)
 
 
-def update_readme(path: str = 'README.md') -> None:
-    """Replace both tables in the README (each runs from its header row to the next blank line)."""
-    text = open(path).read()
-    for table in (parameter_table(), interface_table()):
-        start = text.index(table.splitlines()[0])
-        text = text[:start] + table + text[text.index('\n\n', start):]
-    open(path, 'w').write(text)
+def _verbs() -> dict[str, tuple[str, argparse.ArgumentParser]]:
+    """``drill-twin``'s verbs in the parser's order: name -> (one-line help, its parser)."""
+    from .cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {c.dest: c.help for c in sub._choices_actions}
+    return {name: (helps[name], parser) for name, parser in sub.choices.items()}
 
 
-if __name__ == '__main__':   # python -m drill_twin.docs [--write]: print the tables, or write them into README.md
+def _cell(text: str) -> str:
+    """Help text as a Markdown table cell."""
+    return text.replace('|', '\\|').replace('<', '&lt;').replace('>', '&gt;')
+
+
+def cli_table() -> str:
+    """The README's table of verbs: what each does and its first example."""
+    from .cli import EXAMPLES
+    lines = ['| verb | what it does | example |', '|---|---|---|']
+    lines += [f'| `{name}` | {_cell(help_)} | `{EXAMPLES[name][0]}` |' for name, (help_, _) in _verbs().items()]
+    return '\n'.join(lines)
+
+
+def cli_reference() -> str:
+    """docs/cli.md's reference: every verb with its arguments and examples."""
+    from .cli import EXAMPLES
+    out = []
+    for name, (help_, parser) in _verbs().items():
+        out += [f'### `drill-twin {name}`', '', help_[0].upper() + help_[1:] + '.', '']
+        formatter = parser._get_formatter()
+        rows = [(formatter._format_action_invocation(a), a.help or '') for a in parser._actions
+                if not isinstance(a, argparse._HelpAction)]
+        if name == 'replay':
+            rows = [('BAG [options]', "the replay executable's arguments: `drill-twin replay --help`, "
+                                      'and [recording-analysis.md](recording-analysis.md#replay)')]
+        out += ['| argument | meaning |', '|---|---|'] + [f'| `{inv}` | {_cell(h)} |' for inv, h in rows]
+        out += ['', 'Examples:', ''] + [f'    {line}' for line in EXAMPLES[name]] + ['']
+    return '\n'.join(out).rstrip('\n')
+
+
+GENERATED: dict[str, dict[str, Callable[[], str]]] = {   # file -> block name -> what writes the block
+    'README.md': {'cli-verbs': cli_table},
+    'docs/cli.md': {'cli-reference': cli_reference},
+    'docs/parameters.md': {'parameters': parameter_table},
+    'docs/interface.md': {'interface': interface_table},
+}
+
+
+def _markers(name: str) -> tuple[str, str]:
+    return (f'<!-- generated: {name} (python -m drill_twin.docs --write; do not edit by hand) -->',
+            f'<!-- end of generated: {name} -->')
+
+
+def generated_block(text: str, name: str) -> str:
+    """The text between the markers of block ``name`` (ValueError without them)."""
+    begin, end = _markers(name)
+    start = text.index(begin) + len(begin)
+    return text[start:text.index(end, start)].strip('\n')
+
+
+def write_docs(root: Path) -> list[str]:
+    """Rewrite every generated block under ``root``; returns the files that changed."""
+    changed = []
+    for rel, blocks in GENERATED.items():
+        path = root / rel
+        text = new = path.read_text()
+        for name, make in blocks.items():
+            begin, end = _markers(name)
+            start, stop = new.index(begin) + len(begin), new.index(end)
+            new = new[:start] + '\n' + make() + '\n' + new[stop:]
+        if new != text:
+            path.write_text(new)
+            changed.append(rel)
+    return changed
+
+
+if __name__ == '__main__':   # python -m drill_twin.docs [--write]: print the tables, or write them into the docs
     import sys
     if sys.argv[1:] == ['--write']:
-        update_readme()
+        print('\n'.join(f'wrote {rel}' for rel in write_docs(Path.cwd())) or 'every generated block is current')
     else:
-        print(parameter_table(), interface_table(), sep='\n\n')
+        print(parameter_table(), interface_table(), cli_table(), cli_reference(), sep='\n\n')

@@ -1,7 +1,7 @@
 """``drill-twin soak``: recorded lockstep runs of the paper scenario beside CPU hogs; every bag must be
 complete (every stepped topic holds every step exactly once) and every run must pass.
 
-Minutes, not a test: the README quotes what it prints, with the machine it ran on.
+Minutes, not a test: docs/benchmarks/ quotes what it prints, with the machine it ran on.
 """
 from __future__ import annotations
 

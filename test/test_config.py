@@ -1,6 +1,7 @@
 """Parameter files and scenario files."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -77,13 +78,71 @@ def test_missing_file_is_named(tmp_path):
         load_scenario(tmp_path / 'nope.yaml')
 
 
-def test_readme_parameter_table_is_current():
+def generated(path: str, block: str) -> str:
+    from drill_twin.docs import generated_block
+    return generated_block((ROOT / path).read_text(), block)
+
+
+STALE = 'is stale: python -m drill_twin.docs --write'
+
+
+def test_docs_parameter_table_is_current():
     from drill_twin.docs import parameter_table
-    assert parameter_table() in (ROOT / 'README.md').read_text(), \
-        'README parameter table is stale: python -m drill_twin.docs --write'
+    assert generated('docs/parameters.md', 'parameters') == parameter_table(), f'docs/parameters.md {STALE}'
 
 
-def test_readme_interface_table_is_current():
+def test_docs_interface_table_is_current():
     from drill_twin.docs import interface_table
-    assert interface_table() in (ROOT / 'README.md').read_text(), \
-        'README interface table is stale: python -m drill_twin.docs --write'
+    assert generated('docs/interface.md', 'interface') == interface_table(), f'docs/interface.md {STALE}'
+
+
+def test_readme_verb_table_and_cli_reference_are_current():
+    from drill_twin.docs import cli_reference, cli_table
+    assert generated('README.md', 'cli-verbs') == cli_table(), f'README.md {STALE}'
+    assert generated('docs/cli.md', 'cli-reference') == cli_reference(), f'docs/cli.md {STALE}'
+
+
+def test_every_verb_and_option_of_the_cli_is_documented():
+    import argparse
+    from drill_twin.cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    readme, cli = generated('README.md', 'cli-verbs'), generated('docs/cli.md', 'cli-reference')
+    assert len(sub.choices) >= 13
+    for verb, parser in sub.choices.items():
+        assert f'| `{verb}` |' in readme and f'### `drill-twin {verb}`' in cli, verb
+        section = cli.split(f'### `drill-twin {verb}`')[1].split('\n### ')[0]
+        for option in (o for a in parser._actions for o in a.option_strings if o not in ('-h', '--help')):
+            assert f'`{option}' in section or f', {option}' in section, (verb, option)
+
+
+def test_the_ci_runs_exactly_the_readmes_test_command():
+    readme = (ROOT / 'README.md').read_text()
+    commands = [line.split()[0] for line in readme.split('## The two commands')[1].split('```bash')[1]
+                .split('```')[0].splitlines() if line.strip() and not line.lstrip().startswith('#')]
+    assert commands == ['scripts/run-paper', 'scripts/run-tests']
+    ci = [line for line in (ROOT / '.ci/run').read_text().splitlines() if line and not line.startswith(('#', 'set ', 'cd '))]
+    assert ci == ['scripts/run-tests']
+
+
+def _prose(path: Path) -> str:
+    """A Markdown file without its code blocks."""
+    return re.sub(r'```.*?```', '', path.read_text(), flags=re.S)
+
+
+def _anchors(path: Path) -> set[str]:
+    """GitHub's anchors of the headings of a Markdown file."""
+    return {re.sub(r'[^\w\- ]', '', h.lstrip('#').strip().lower()).replace(' ', '-')
+            for h in re.findall(r'^#+ .*$', _prose(path), flags=re.M)}
+
+
+def test_every_relative_link_in_the_docs_resolves_to_a_file_and_heading():
+    pages = [ROOT / 'README.md', ROOT / 'CHANGELOG.md', *sorted((ROOT / 'docs').rglob('*.md'))]
+    assert len(pages) >= 14
+    for page in pages:
+        for target in re.findall(r'\]\(([^)\s]+)\)', _prose(page)):
+            if re.match(r'[a-z]+:', target):
+                continue
+            path, _, anchor = target.partition('#')
+            dest = (page.parent / path).resolve() if path else page
+            assert dest.exists(), f'{page.relative_to(ROOT)}: {target} does not exist'
+            assert not anchor or anchor in _anchors(dest), f'{page.relative_to(ROOT)}: {target}: no such heading'

@@ -1,4 +1,4 @@
-"""The model facts of MODEL-NOTES.md, computed by the core."""
+"""The model facts of docs/model.md, computed by the core."""
 from __future__ import annotations
 
 import math

@@ -17,7 +17,7 @@ from drill_twin.study.noise_floor import bound_severity, design, floor, informat
 SEVERITY_GOAL = 0.1   # issue 7: stick-slip free means severity < 0.1 over the last 50 s
 S = DrillstringParams()
 HARD_ROCK = replace(FrictionParams(), t_d=1.3 * FrictionParams().t_d)
-SLOPE_1_RAD_S = 1.3 * -393.0   # dT_lob/dOmega1 at 1 rad/s (MODEL-NOTES: -393 N m s/rad at nominal T_d)
+SLOPE_1_RAD_S = 1.3 * -393.0   # dT_lob/dOmega1 at 1 rad/s (docs/model.md: -393 N m s/rad at nominal T_d)
 
 
 def bound_here(slope: float, sigma: float, dt: float) -> float:

@@ -1,5 +1,5 @@
 """The soak command's bag check, on bags written here with known gaps, and its refusal of bad counts.
-(The soak itself takes minutes beside CPU hogs: a command whose numbers are in the README, not a test.)"""
+(The soak itself takes minutes beside CPU hogs: a command whose numbers are in docs/benchmarks/, not a test.)"""
 from __future__ import annotations
 
 import subprocess

@@ -25,7 +25,7 @@ class ControllerParams:
     error_sign: str = param('reference_minus_measured', '-',
                             "'reference_minus_measured': e = Omega_ref - Omega1 (stabilising); "
                             "'paper': e = Omega1 - Omega_ref as printed (positive feedback)",
-                            'MODEL-NOTES: known problems', choices=ERROR_SIGNS, runtime=True)
+                            'docs/model.md: known problems in the paper', choices=ERROR_SIGNS, runtime=True)
     friction_compensation: bool = param(True, '-', 'add the friction estimate T_lob_hat to the command',
                                         'seed, Section 3', runtime=True)
     torque_min: float = param(-14400.0, 'N m', 'lowest torque command (anti-windup clamp)',

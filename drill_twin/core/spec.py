@@ -1,6 +1,6 @@
 """Parameter specs: every field of a parameter record carries a :class:`Spec` (unit, meaning,
 allowed range or choices, provenance, whether it may change while running). The same specs drive
-validation here, the ROS parameter descriptors of the nodes and the README's parameter table, so a
+validation here, the ROS parameter descriptors of the nodes and docs/parameters.md, so a
 range is written down exactly once.
 """
 from __future__ import annotations
@@ -102,4 +102,4 @@ def from_mapping(cls: type, values: Mapping[str, Any], base: Any = None) -> Any:
 
 PAPER = 'Abdulgalil & Siguerdidjane 2004 (seed), Table 1'
 EQ4 = 'seed, Eq. (4)'
-ASSUMED = 'assumption (not in the seed); see README "Drive model"'
+ASSUMED = 'assumption (not in the seed); see docs/model.md "Drive model"'

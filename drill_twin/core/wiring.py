@@ -3,7 +3,7 @@ which sensor_msgs/JointState layout, and so which device feeds which.
 
 Everything else is derived from it: the nodes (one generic device node), the executables, the
 start-gate peer counts, the recorder's stepped topics, the analysis series and CSV columns, the
-launch file's node list, the README's interface table and the compiled monolithic loop.
+launch file's node list, the topic table of docs/interface.md and the compiled monolithic loop.
 
 This module is plain data on the standard library (``setup.py`` reads it to make one executable per
 device); the devices themselves are loaded by reference when needed.
