@@ -110,7 +110,8 @@ def cli_reference() -> str:
     from .cli import EXAMPLES
     out = []
     for name, (help_, parser) in _verbs().items():
-        out += [f'### `drill-twin {name}`', '', help_[0].upper() + help_[1:] + '.', '']
+        sentence = help_[0].upper() + help_[1:]
+        out += [f'### `drill-twin {name}`', '', sentence if sentence.endswith(('.', '?')) else sentence + '.', '']
         formatter = parser._get_formatter()
         rows = [(formatter._format_action_invocation(a), a.help or '') for a in parser._actions
                 if not isinstance(a, argparse._HelpAction)]
