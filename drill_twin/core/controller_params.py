@@ -17,7 +17,7 @@ class ControllerParams:
 
     mode: str = param('pi', '-', "'pi': the paper's T2 = C2 Omega_ref + u on the true Omega1; 'open_loop': "
                       "T2 = C2 Omega_ref (paper Fig. 5); 'soft_torque', 'z_torque', 'lqr': surface-only laws",
-                      'seed, Sections 4-5; issue 7', choices=CONTROLLER_MODES, runtime=True)
+                      'seed, Sections 4-5; surface-only laws: design', choices=CONTROLLER_MODES, runtime=True)
     kp: float = param(2.0, 'N m s/rad', 'k_p: proportional gain', 'seed, Section 5', min=0.0, runtime=True)
     ki: float = param(9.0, 'N m/rad', 'k_i: integral gain', 'seed, Section 5', min=0.0, runtime=True)
     c2_feedforward: float = param(425.0, 'N m s/rad', 'C2 used in the feedforward C2 Omega_ref of Eq. (3)',
@@ -25,7 +25,7 @@ class ControllerParams:
     error_sign: str = param('reference_minus_measured', '-',
                             "'reference_minus_measured': e = Omega_ref - Omega1 (stabilising); "
                             "'paper': e = Omega1 - Omega_ref as printed (positive feedback)",
-                            'MODEL-NOTES: known problems', choices=ERROR_SIGNS, runtime=True)
+                            'docs/model.md: known problems in the paper', choices=ERROR_SIGNS, runtime=True)
     friction_compensation: bool = param(True, '-', 'add the friction estimate T_lob_hat to the command',
                                         'seed, Section 3', runtime=True)
     torque_min: float = param(-14400.0, 'N m', 'lowest torque command (anti-windup clamp)',
