@@ -27,6 +27,7 @@ class Follower(RealtimeStepping):
     clock_input = None
     period_ns = PERIOD_NS
     grace = TWIN.realtime_grace
+    lag_s = 0.0
 
     def __init__(self, late_by_s: float) -> None:
         self.inputs = [Input('/drill/joint_states', ('omega1',), {}, newest=(1.0,), newest_step=7, used_step=7)]

@@ -74,14 +74,16 @@ FLOATS = st.floats(allow_nan=False, width=64)
        vel=st.lists(FLOATS, max_size=5), eff=st.lists(FLOATS, max_size=5), cut=st.integers(0, 400))
 def test_the_general_decoder_reads_what_rclpy_writes_and_refuses_any_truncation(frame, names, pos, vel, eff, cut):
     """Any JointState rclpy serializes (every string length and array length, so every alignment) is
-    read back as rclpy wrote it; every shorter prefix of it is refused as malformed."""
+    read back as rclpy wrote it (rclpy's buffer may hold junk in padding and past the end); every
+    strict prefix of the message proper (as the general encoder writes it, which ends at its last
+    field) is refused as malformed."""
     msg = JointState(name=names, position=pos, velocity=vel, effort=eff)
     msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = -7, 123, frame
     data = serialize_message(msg)
     got = decode_joint_state(data)
     assert (got.sec, got.nanosec, got.frame_id, list(got.name)) == (-7, 123, frame, names)
     assert (list(got.position), list(got.velocity), list(got.effort)) == (pos, vel, eff)
-    short = data[:min(cut, len(data) - 1)]
-    if len(short) < len(data) - 3:   # CDR may end in padding that no field needs
-        with pytest.raises(WireError):
-            decode_joint_state(short)
+    exact = encode_joint_state(-7, 123, frame, names, pos, vel, eff)
+    assert decode_joint_state(exact) == got
+    with pytest.raises(WireError):
+        decode_joint_state(exact[:min(cut, len(exact) - 1)])
