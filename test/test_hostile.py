@@ -282,18 +282,21 @@ def test_a_killed_node_is_reported_and_the_drive_comes_to_its_safe_state(ros_dom
     assert all(v < 5.0 for v in late_report.values()), late_report
 
 
-@pytest.mark.parametrize('victim', ['plant', 'top_drive', 'controller'])
-def test_a_node_stopped_for_2_5_s_in_realtime_is_dead_then_alive_again(ros_domain, victim):
+@pytest.mark.parametrize('victims', ['plant', 'top_drive', 'controller', 'plant+top_drive'])
+def test_a_node_stopped_for_2_5_s_in_realtime_is_dead_then_alive_again(ros_domain, victims):
     """Realtime: SIGSTOP one node for 2.5 s (250 steps: beyond the 1 s stamp window and the 1 s of
     history its readers keep), then SIGCONT. Its subscribers declare it dead, then alive again, the twin
-    runs on (its samples keep coming), and it takes its own inputs again."""
+    runs on (its samples keep coming), and it takes its own inputs again. ``plant+top_drive``: the plant
+    first (its stamps then trail ROS time by 2.5 s), then the drive (its own step then 2.5 s behind the
+    plant's): each takes the other's samples again (they once refused each other's stamps for good)."""
     import subprocess
 
     import rclpy
     from sensor_msgs.msg import JointState
 
     from drill_twin.nodes import qos
-    reporters = {n for t in TWIN.published_by(victim) for n in TWIN.subscribers(t)}
+    order = victims.split('+')
+    reporters = {n for v in order for t in TWIN.published_by(v) for n in TWIN.subscribers(t)}
     procs = {n: subprocess.Popen([str(BIN / n)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
              for n in TWIN.names}
     context = rclpy.Context()
@@ -301,10 +304,11 @@ def test_a_node_stopped_for_2_5_s_in_realtime_is_dead_then_alive_again(ros_domai
     outs: dict[str, str] = {}
     try:
         node = rclpy.create_node('probe', context=context)
-        arrivals: dict[str, list[float]] = {t.name: [] for t in TWIN.published_by(victim)}
-        for t in TWIN.published_by(victim):
-            node.create_subscription(JointState, f'/drill/{t.name}',
-                                     lambda _m, name=t.name: arrivals[name].append(time.monotonic()), qos.OBSERVER)
+        topics = {t.name for v in order for t in TWIN.published_by(v)}
+        arrivals: dict[str, list[float]] = {name: [] for name in topics}
+        for name in topics:
+            node.create_subscription(JointState, f'/drill/{name}',
+                                     lambda _m, name=name: arrivals[name].append(time.monotonic()), qos.OBSERVER)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         end = time.monotonic() + 60
@@ -313,15 +317,16 @@ def test_a_node_stopped_for_2_5_s_in_realtime_is_dead_then_alive_again(ros_domai
         started = {name: len(a) for name, a in arrivals.items()}
         if min(started.values()) < 200:   # the twin never ran: say why (every node's output) rather than later
             node.destroy_node()
-            raise AssertionError(f'{victim} published {started} in 60 s before any stop')
-        procs[victim].send_signal(signal.SIGSTOP)
-        time.sleep(2.5)
-        procs[victim].send_signal(signal.SIGCONT)
-        resumed = time.monotonic()
-        while time.monotonic() < resumed + 3.0:
-            executor.spin_once(timeout_sec=0.05)
-        for name, a in arrivals.items():   # it publishes again, at its rate
-            assert sum(1 for t in a if t > resumed + 1.0) >= 100, (name, len(a))
+            raise AssertionError(f'{victims} published {started} in 60 s before any stop')
+        for victim in order:
+            procs[victim].send_signal(signal.SIGSTOP)
+            time.sleep(2.5)
+            procs[victim].send_signal(signal.SIGCONT)
+            resumed = time.monotonic()
+            while time.monotonic() < resumed + 3.0:
+                executor.spin_once(timeout_sec=0.05)
+            for name, a in arrivals.items():   # it publishes again, at its rate
+                assert sum(1 for t in a if t > resumed + 1.0) >= 100, (victim, name, len(a))
         node.destroy_node()
     except AssertionError as exc:
         rclpy.try_shutdown(context=context)
@@ -335,9 +340,13 @@ def test_a_node_stopped_for_2_5_s_in_realtime_is_dead_then_alive_again(ros_domai
         text = outs[name]
         assert 'is dead' in text and 'is alive again' in text, (name, text[-2000:])
         assert text.rindex('is alive again') > text.rindex('is dead'), (name, text[-2000:])
-    # the victim itself takes its inputs again: its own step was stale by more than the stamp window
-    mine = outs[victim]
-    assert 'is dead' not in mine or mine.rindex('is alive again') > mine.rindex('is dead'), mine[-2000:]
+    # each victim takes its inputs again: its own step was stale by more than the stamp window
+    for victim in order:
+        mine = outs[victim]
+        for topic in {t.name for t in TWIN.subscribed_by(victim)}:   # every input that died came back
+            dead = [i for i, ln in enumerate(mine.splitlines()) if f'/drill/{topic} is dead' in ln]
+            alive = [i for i, ln in enumerate(mine.splitlines()) if f'/drill/{topic} is alive again' in ln]
+            assert not dead or (alive and alive[-1] > dead[-1]), (victim, topic, mine[-2000:])
 
 
 def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_parameters(tmp_path, ros_domain):

@@ -146,12 +146,14 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
 
         def ok(k: int) -> bool:
             # near ROS time now (also after this node stalled longer than the window: its own step is then
-            # stale), or near its own step (the clock source's stamps trail ROS time after an overrun)
-            if abs(k - self.grid_step_now()) <= window:
+            # stale), or from its own step on, up to ROS time now (the clock source's stamps trail ROS time
+            # after it stalled; a peer that stalled too is then behind both: it takes the newer stamps)
+            now = self.grid_step_now()
+            if abs(k - now) <= window:
                 return True
             if port.newest is None:   # a first sample: within this run (a peer started earlier)
                 return self.origin_step is not None and k >= self.origin_step
-            return abs(k - (self.step - 1)) <= window
+            return self.step - 1 - window <= k <= now + window
         return ok
 
     def add_output(self, topic: Topic, peers: int) -> Callable[[int, Sequence[float]], None]:
