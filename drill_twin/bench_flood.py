@@ -25,15 +25,18 @@ class Flooder(threading.Thread):
     """A hostile rclpy node in this process: garbage on every twin topic at ``rate_per_topic`` messages
     a second each (five kinds in turn), /diagnostics collected. Realtime: with ``flood_from_s`` it
     floods for ``flood_for_s`` of wall time once joint_states' stamps are that far past the first one
-    it saw (the run's own time, however late it starts); else from the start, stamped at step k.
+    it saw (the run's own time, however late it starts); else from the start. Its garbage is stamped
+    near ROS time now (realtime: with ``flood_from_s``, or ``stamped_now``), else at step k.
     With ``gate`` it also subscribes to every twin topic (so, as the run's observer, lets a lockstep
     run start) once ``gate(diagnostics)`` holds."""
 
     def __init__(self, rate_per_topic: float = 1250.0, gate: Callable[[Diagnostics], bool] | None = None,
-                 flood_from_s: float | None = None, flood_for_s: float = 0.0, namespace: str = 'drill') -> None:
+                 flood_from_s: float | None = None, flood_for_s: float = 0.0, namespace: str = 'drill',
+                 stamped_now: bool | None = None) -> None:
         super().__init__(daemon=True)
         self.round_s = 5.0 / rate_per_topic   # one message of each kind on every topic a round
         self.gate, self.namespace = gate, namespace
+        self.stamped_now = flood_from_s is not None if stamped_now is None else stamped_now   # realtime stamps
         self.flood_from_s, self.flood_for_s = flood_from_s, flood_for_s
         self.flood_began_at_step: int | None = None
         self.flood_window: tuple[float, float] | None = None   # monotonic start and end of the flood
@@ -87,7 +90,7 @@ class Flooder(threading.Thread):
         executor.add_node(node)
         self.ready.set()
         k, observing, due = 0, [], time.monotonic()
-        realtime = self.flood_from_s is not None
+        realtime = self.stamped_now
         while not self.stop.is_set():
             if self.gate is not None and not observing and self.gate(self.diagnostics):
                 self.observing_at = self.sent
