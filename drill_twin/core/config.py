@@ -24,12 +24,11 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from .params import (CompensatorParams, ControllerParams, DriveParams, DrillstringParams, FrictionParams,
                      InitialState, NoiseParams, ObserverParams, ParameterError, SetpointParams, StartGateParams,
                      TimingParams, from_mapping)
 from .twin import TwinConfig
+from .yaml_file import read_yaml
 from .wiring import TWIN
 
 # per node: its parameter records, from the wiring's devices (the clock source also holds the start gate)
@@ -49,16 +48,7 @@ def _field_names(classes: tuple[type, ...]) -> set[str]:
 
 
 def _load_yaml(path: Path) -> Any:
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ConfigError(f'{path}: cannot read ({exc.strerror})') from None
-    except UnicodeDecodeError:
-        raise ConfigError(f'{path}: not a text file (expected YAML)') from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
+    return read_yaml(path, ConfigError)
 
 
 def node_parameters(path: Path, node: str) -> dict[str, Any]:
