@@ -19,6 +19,7 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
         ('share/' + package_name + '/studies', glob('studies/*.yaml')),
+        ('share/' + package_name + '/strings', glob('strings/*.yaml')),
     ],
     package_data={package_name: ['fastdds_profile.xml']},
     install_requires=['setuptools'],

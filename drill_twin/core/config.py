@@ -29,12 +29,18 @@ from .params import (CompensatorParams, ControllerParams, DriveParams, Drillstri
                      TimingParams, from_mapping)
 from .twin import TwinConfig
 from .yaml_file import read_yaml
-from .wiring import TWIN
+from .string_file import StringFileError
+from .string_plant import StringPlantParams, string_of
+from .wiring import PLANT_MODELS, TWIN, Wiring
 
-# per node: its parameter records, from the wiring's devices (the clock source also holds the start gate)
-NODE_RECORDS: dict[str, tuple[type, ...]] = {
-    name: (*device.records, *((StartGateParams,) if name == TWIN.clock_source else ()))
-    for name, device in TWIN.devices.items()}
+
+def node_records(wiring: Wiring = TWIN) -> dict[str, tuple[type, ...]]:
+    """Per node: its parameter records, from the wiring's devices (the clock source also holds the start gate)."""
+    return {name: (*device.records, *((StartGateParams,) if name == wiring.clock_source else ()))
+            for name, device in wiring.devices.items()}
+
+
+NODE_RECORDS: dict[str, tuple[type, ...]] = node_records(TWIN)
 NODES = tuple(NODE_RECORDS)
 NAME = re.compile(r'[A-Za-z0-9_.-]{1,100}')   # a scenario (run, bag) name: one path component
 
@@ -51,7 +57,7 @@ def _load_yaml(path: Path) -> Any:
     return read_yaml(path, ConfigError)
 
 
-def node_parameters(path: Path, node: str) -> dict[str, Any]:
+def node_parameters(path: Path, node: str, wiring: Wiring = TWIN) -> dict[str, Any]:
     """The ros__parameters a node named ``node`` gets from a parameter file (``/**`` first)."""
     data = _load_yaml(path)
     if not isinstance(data, dict):
@@ -64,26 +70,32 @@ def node_parameters(path: Path, node: str) -> dict[str, Any]:
         if not isinstance(section, dict) or not isinstance(section.get('ros__parameters'), dict):
             raise ConfigError(f'{path}: {key!r} has no ros__parameters mapping')
         merged.update(section['ros__parameters'])
-    allowed = _field_names((TimingParams, *NODE_RECORDS[node]))
+    allowed = _field_names((TimingParams, *node_records(wiring)[node]))
     return {k: v for k, v in merged.items() if k in allowed}
 
 
 def records_for(node: str, values: Mapping[str, Any], base: Mapping[type, Any] | None = None,
-                origin: str = '') -> dict[type, Any]:
-    """Validated records of one node from flat parameter values."""
+                origin: str = '', wiring: Wiring = TWIN) -> dict[type, Any]:
+    """Validated records of one node from flat parameter values (a string plant's file read and checked too)."""
     out: dict[type, Any] = {}
-    for cls in (TimingParams, *NODE_RECORDS[node]):
+    for cls in (TimingParams, *node_records(wiring)[node]):
         names = {f.name for f in fields(cls)}
         mine = {k: v for k, v in values.items() if k in names}
         try:
             out[cls] = from_mapping(cls, mine, base=None if base is None else base.get(cls))
         except ParameterError as exc:
             raise ConfigError(f'{origin}{node}: {exc}') from None
+    if StringPlantParams in out:
+        try:
+            string_of(out[StringPlantParams])
+        except StringFileError as exc:
+            raise ConfigError(f'{origin}{node}: string_file {exc}') from None
     return out
 
 
 SCENARIO_KEYS = {'name', 'description', 'duration_s', 'clock_mode', 'rate_hz', 'setpoint', 'controller',
-                 'plant', 'top_drive', 'friction_compensator', 'step_timeout_s', 'startup_timeout_s'}
+                 'plant', 'top_drive', 'friction_compensator', 'step_timeout_s', 'startup_timeout_s',
+                 'plant_model', 'string'}
 SETPOINT_KEYS = {'times': 'setpoint_times', 'values': 'setpoint_values', 'interpolation': 'setpoint_interpolation'}
 
 
@@ -95,6 +107,11 @@ class Scenario:
     description: str
     duration_s: float
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> {param: value}
+    plant_model: str = 'two_inertia'   # a key of wiring.PLANT_MODELS
+
+    @property
+    def wiring(self) -> Wiring:
+        return PLANT_MODELS[self.plant_model]
 
 
 def load_scenario(path: Path) -> Scenario:
@@ -117,6 +134,14 @@ def load_scenario(path: Path) -> Scenario:
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
             or not 0 < duration <= 1e7:
         raise ConfigError(f'{where}duration_s={duration!r} must be a number in (0, 1e7] [s]')
+    model = s.get('plant_model', 'two_inertia')
+    if model not in PLANT_MODELS:
+        raise ConfigError(f"{where}plant_model={model!r} is not allowed (expected one of: {', '.join(PLANT_MODELS)})")
+    if 'string' in s and model != 'string':
+        raise ConfigError(f'{where}string is given but plant_model={model!r} (the string file is for plant_model: '
+                          'string)')
+    wiring = PLANT_MODELS[model]
+    records = node_records(wiring)
     common = {'duration_s': float(duration)}
     for key in ('clock_mode', 'rate_hz', 'step_timeout_s', 'startup_timeout_s'):
         if key in s:
@@ -126,7 +151,7 @@ def load_scenario(path: Path) -> Scenario:
         section = s.get(node) or {}
         if not isinstance(section, dict):
             raise ConfigError(f'{where}{node} must be a mapping of parameter names to values')
-        allowed = _field_names(NODE_RECORDS[node])
+        allowed = _field_names(records[node])
         bad = sorted(set(section) - allowed)
         if bad:
             raise ConfigError(f"{where}{node}: unknown parameter(s) {', '.join(bad)} "
@@ -137,21 +162,33 @@ def load_scenario(path: Path) -> Scenario:
         raise ConfigError(f"{where}setpoint must be a mapping with keys {', '.join(SETPOINT_KEYS)}")
     overrides['controller'].update({SETPOINT_KEYS[k]: (list(v) if isinstance(v, (list, tuple)) else v)
                                     for k, v in sp.items()})
-    for node in NODES:  # check every value now, before any node starts
-        records_for(node, overrides[node], origin=where)
+    if 'string' in s:
+        if not isinstance(s['string'], str) or not s['string']:
+            raise ConfigError(f"{where}string={s['string']!r} must be the path of a string description file")
+        overrides['plant']['string_file'] = _beside(Path(path), s['string'])
+    for node in NODES:  # check every value now, before any node starts (the string file too)
+        records_for(node, overrides[node], origin=where, wiring=wiring)
     return Scenario(name=name, description=str(s.get('description', '')), duration_s=float(duration),
-                    overrides=overrides)
+                    overrides=overrides, plant_model=model)
+
+
+def _beside(scenario: Path, name: str) -> str:
+    """A string file named in a scenario: beside the scenario if it is there, else as given (looked up from
+    the working directory, then the package share directory)."""
+    near = scenario.parent / name
+    return str(near) if not Path(name).is_absolute() and near.exists() else name
 
 
 def resolve(params_file: Path | None, scenario: Scenario | None) -> dict[str, dict[type, Any]]:
     """Per node, the records it will run with: defaults < parameter file < scenario."""
     result = {}
+    wiring = scenario.wiring if scenario is not None else TWIN
     for node in NODES:
-        values = node_parameters(params_file, node) if params_file is not None else {}
+        values = node_parameters(params_file, node, wiring) if params_file is not None else {}
         if scenario is not None:
             values.update(scenario.overrides.get(node, {}))
         origin = f'{params_file}: ' if params_file is not None else ''
-        result[node] = records_for(node, values, origin=origin)
+        result[node] = records_for(node, values, origin=origin, wiring=wiring)
     return result
 
 
@@ -168,12 +205,15 @@ def twin_config(records: dict[str, dict[type, Any]]) -> TwinConfig:
     if ctrl[DrillstringParams] != model:
         raise ConfigError('controller and friction_compensator assume different drillstrings (j1, j2, c1, c2, k): '
                           'give both the same model')
-    return TwinConfig(drillstring=plant[DrillstringParams], drillstring_model=model, friction=plant[FrictionParams],
-                      friction_model=records['friction_compensator'][FrictionParams],
-                      initial=plant[InitialState], drive=records['top_drive'][DriveParams],
+    string = plant.get(StringPlantParams)
+    return TwinConfig(drillstring=plant.get(DrillstringParams, DrillstringParams()), drillstring_model=model,
+                      friction=plant[FrictionParams], friction_model=records['friction_compensator'][FrictionParams],
+                      initial=plant.get(InitialState, InitialState()), drive=records['top_drive'][DriveParams],
                       controller=ctrl[ControllerParams], setpoint=ctrl[SetpointParams], timing=timing,
                       noise=plant[NoiseParams], compensator=records['friction_compensator'][CompensatorParams],
-                      observer=records['friction_compensator'][ObserverParams])
+                      observer=records['friction_compensator'][ObserverParams],
+                      plant_model='two_inertia' if string is None else 'string',
+                      string=string or StringPlantParams())
 
 
 def ros_parameter_file(records: dict[str, dict[type, Any]], namespace: str = 'drill') -> dict[str, Any]:

@@ -32,7 +32,8 @@ from .device import NonFiniteStateError
 from .params import (CompensatorParams, ControllerParams, DriveParams, DrillstringParams, FrictionParams,
                      InitialState, NoiseParams, ObserverParams, SetpointParams, TimingParams)
 from .schedule import compiled_loop
-from .wiring import TWIN, Wiring
+from .string_plant import StringPlantParams
+from .wiring import PLANT_MODELS, TWIN, Wiring
 
 __all__ = ['NonFiniteStateError', 'TwinConfig', 'Trajectory', 'run_monolithic', 'warm_up']
 
@@ -53,6 +54,13 @@ class TwinConfig:
     noise: NoiseParams = field(default_factory=NoiseParams)                   # on the measured Omega2, T2
     compensator: CompensatorParams = field(default_factory=CompensatorParams)
     observer: ObserverParams = field(default_factory=ObserverParams)
+    plant_model: str = 'two_inertia'                                         # a key of wiring.PLANT_MODELS
+    string: StringPlantParams = field(default_factory=StringPlantParams)     # the string plant's file
+
+    @property
+    def wiring(self) -> Wiring:
+        """The wiring of this config's plant model."""
+        return PLANT_MODELS[self.plant_model]
 
     def device_records(self, wiring: Wiring = TWIN) -> dict[str, dict[type, Any]]:
         """Per device of ``wiring``, its records from this config (the compensator's FrictionParams is
@@ -60,7 +68,7 @@ class TwinConfig:
         by_type = {DrillstringParams: self.drillstring, FrictionParams: self.friction, InitialState: self.initial,
                    DriveParams: self.drive, ControllerParams: self.controller, SetpointParams: self.setpoint,
                    TimingParams: self.timing, NoiseParams: self.noise, CompensatorParams: self.compensator,
-                   ObserverParams: self.observer}
+                   ObserverParams: self.observer, StringPlantParams: self.string}
         out = {n: {cls: by_type.get(cls) or cls() for cls in (TimingParams, *d.records)}
                for n, d in wiring.devices.items()}
         if 'friction_compensator' in out:
@@ -86,10 +94,19 @@ class Trajectory:
             raise AttributeError(name) from None
 
 
+def wiring_of(records: Mapping[str, Mapping[type, Any]]) -> Wiring:
+    """The wiring whose devices take these per-device records: the string plant's if the plant has a
+    string file, else the two-inertia twin."""
+    return PLANT_MODELS['string' if StringPlantParams in records.get('plant', {}) else 'two_inertia']
+
+
 def run_monolithic(config: TwinConfig | Mapping[str, Mapping[type, Any]], steps: int | None = None,
-                   wiring: Wiring = TWIN) -> Trajectory:
+                   wiring: Wiring | None = None) -> Trajectory:
     """Run the wiring's loop in this process without ROS. ``config`` is a TwinConfig or, per device,
-    its records (as the nodes get them: TimingParams included); ``steps`` defaults to the duration."""
+    its records (as the nodes get them: TimingParams included); ``steps`` defaults to the duration;
+    ``wiring`` defaults to the config's plant model."""
+    if wiring is None:
+        wiring = config.wiring if isinstance(config, TwinConfig) else wiring_of(config)
     records = config.device_records(wiring) if isinstance(config, TwinConfig) else config
     timing: TimingParams = records[wiring.clock_source][TimingParams]
     n = timing.steps if steps is None else steps

@@ -191,3 +191,10 @@ TWIN = Wiring(
     ),
     clock_source='plant',
 )
+
+# the same twin on the distributed string plant (the rig's own string and well, from a string file)
+STRING_TWIN = Wiring(
+    entries=(Entry('plant', 'drill_twin.core.string_plant:STRING_PLANT'), *TWIN.entries[1:]),
+    topics=TWIN.topics, clock_source=TWIN.clock_source)
+
+PLANT_MODELS = {'two_inertia': TWIN, 'string': STRING_TWIN}   # the scenario's plant_model -> its wiring

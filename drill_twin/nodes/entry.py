@@ -32,8 +32,20 @@ def executable(main: Callable[[], int]) -> int:
     return leave(without_broken_pipe(main))
 
 
+def _kernels_for(argv: list[str]) -> None:
+    """Plain kernels, except for the distributed string plant: its substeps over hundreds of cells are
+    the cost (about 1 ms a step compiled against tens of ms as plain Python), so it keeps numba."""
+    from ..core.wiring import TWIN
+    from .plant_model import plant_model_from_args
+    runs_plant = TWIN.clock_source in (os.path.basename(argv[0]) if argv else '', *argv[1:2])
+    if runs_plant and plant_model_from_args(argv) == 'string':
+        stacks_on_signal()
+    else:
+        _plain_kernels()
+
+
 def device_main() -> int:
-    _plain_kernels()
+    _kernels_for(sys.argv)
     from .twin_runner import device_main as main
     return executable(main)
 
@@ -58,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     if name in ('recorder', 'replay'):
         sys.argv = [name, *argv[2:]]
         return recorder_main() if name == 'recorder' else replay_main()
-    _plain_kernels()
+    _kernels_for(argv)
     from .twin_runner import device_main as run_device
     return executable(lambda: run_device(argv))   # a device's name first, or an error naming the devices
 

@@ -125,7 +125,8 @@ def device_main(args: list[str] | None = None) -> int:
         from ..docs import node_help
         print(node_help(name))
         return EXIT_OK
-    return run_twin([name], argv)
+    from .plant_model import wiring_from_args
+    return run_twin([name], argv, wiring=wiring_from_args(argv))
 
 
 if __name__ == '__main__':
