@@ -28,15 +28,19 @@ torques of the twists at the start of the substep, then every twist from the new
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .friction import t_lob, t_lob_slope
 from .jit import kernel, large_kernel
 from .string_grid import StringGrid
 
-# p: header, then per cell k (N), per node inertia, damping, sliding limit, static limit (N + 1 each)
+# p: header, then per cell k (N); per node J / dt_sub, 1 / (J / dt_sub + damping), sliding limit, static limit
+# (N + 1 each); then the node index of each profile depth
 P_DT, P_CELLS, P_SUBSTEPS, P_DT_SUB, P_ON_BOTTOM, P_TD, P_A1, P_A2, P_A3, P_SIGMA_W, P_SIGMA_T, P_STICK = range(12)
-P_PROFILE = 12     # number of profile depths (their node indices follow the node arrays)
+P_PROFILE = 12     # number of profile depths
+P_BIT_TOTAL = 13   # J / dt_sub + damping of the bit node
 P_HEAD = 16
 # x: header, then per cell twist theta_j - theta_(j+1) (N), per node speed (N + 1)
 X_PHI_BIT, X_PHI_TOP, X_T2, X_NOISE, X_W_MEAS, X_T_MEAS, X_WORK = range(7)
@@ -48,15 +52,18 @@ def pack_grid(grid: StringGrid, dt: float, bit_friction: tuple[float, float, flo
     """The parameter vector of :func:`string_advance` for ``grid`` at exchange period ``dt`` [s]."""
     n = grid.cells
     sub = grid.substeps(dt)
+    dt_sub = dt / sub
     nodes = np.zeros(0) if profile is None else np.asarray(profile, dtype=float)
+    mass_rate = grid.inertia_kg_m2 / dt_sub
+    total = mass_rate + grid.damping_n_m_s_rad
     head = np.zeros(P_HEAD)
-    head[[P_DT, P_CELLS, P_SUBSTEPS, P_DT_SUB, P_ON_BOTTOM, P_PROFILE]] = (
-        dt, n, sub, dt / sub, 1.0 if grid.on_bottom else 0.0, len(nodes))
+    head[[P_DT, P_CELLS, P_SUBSTEPS, P_DT_SUB, P_ON_BOTTOM, P_PROFILE, P_BIT_TOTAL]] = (
+        dt, n, sub, dt_sub, 1.0 if grid.on_bottom else 0.0, len(nodes), total[-1])
     head[P_TD:P_A3 + 1] = bit_friction
     head[P_SIGMA_W], head[P_SIGMA_T] = sigmas
     head[P_STICK] = grid.sticking_speed_rad_s
-    return np.concatenate((head, grid.stiffness_n_m_rad, grid.inertia_kg_m2, grid.damping_n_m_s_rad,
-                           grid.sliding_n_m, grid.static_n_m, nodes))
+    return np.concatenate((head, grid.stiffness_n_m_rad, mass_rate, 1.0 / total, grid.sliding_n_m,
+                           grid.static_n_m, nodes))
 
 
 def state_size(cells: int) -> int:
@@ -74,49 +81,57 @@ def speeds(x: np.ndarray, cells: int) -> np.ndarray:
 
 
 @kernel
-def node_speed(a, damp_total, sliding, static, omega, stick_speed):
-    """New speed of one node from a = J omega / dt + net torque and damp_total = J / dt + damping:
+def node_speed(a, inv_total, sliding, static, omega, stick_speed):
+    """New speed of one node from a = J omega / dt + net torque and inv_total = 1 / (J / dt + damping):
     the Coulomb contact solved exactly (held at 0 within the static limit when slow, else sliding)."""
     limit = static if abs(omega) < stick_speed else sliding
-    if abs(a) <= limit:
-        return 0.0
-    if a > 0.0:
-        return (a - sliding) / damp_total
-    return (a + sliding) / damp_total
+    magnitude = abs(a)
+    slide = math.copysign(magnitude - sliding, a) * inv_total   # (a -+ sliding) / (J / dt + damping)
+    return slide if magnitude > limit else 0.0
 
 
 @large_kernel
 def string_advance(x, p, t2):
-    """Advance state ``x`` in place over one exchange period with the top-drive torque ``t2`` [N m] held."""
+    """Advance state ``x`` in place over one exchange period with the top-drive torque ``t2`` [N m] held.
+
+    One pass over the nodes per substep: node i's new speed from the twists at the start of the substep
+    (cell i's is read before it changes), then cell i - 1's twist from the new speeds of nodes i - 1, i."""
     n = int(p[P_CELLS])
     sub = int(p[P_SUBSTEPS])
     dt = p[P_DT_SUB]
     on_bottom = p[P_ON_BOTTOM] > 0.5
     t_d, a1, a2, a3 = p[P_TD], p[P_A1], p[P_A2], p[P_A3]
     stick = p[P_STICK]
-    ok, om, od, osl, ost = P_HEAD, P_HEAD + n, P_HEAD + 2 * n + 1, P_HEAD + 3 * n + 2, P_HEAD + 4 * n + 3
+    ok, om, oi, osl, ost = P_HEAD, P_HEAD + n, P_HEAD + 2 * n + 1, P_HEAD + 3 * n + 2, P_HEAD + 4 * n + 3
     xe, xw = X_HEAD, X_HEAD + n
     work = x[X_WORK]
     for _ in range(sub):
         above = t2
-        for i in range(n + 1):
-            below = p[ok + i] * x[xe + i] if i < n else 0.0
-            w = x[xw + i]
-            mass = p[om + i] / dt
-            a = mass * w + above - below
-            damp_total = mass + p[od + i]
-            if i == n and on_bottom:
-                s = t_lob_slope(w, t_d, a1, a2, a3)
-                if damp_total + s < 0.5 * damp_total:
-                    s = 0.0
-                a += s * w - t_lob(w, t_d, a1, a2, a3)
-                damp_total += s
-            x[xw + i] = node_speed(a, damp_total, p[osl + i], p[ost + i], w, stick)
+        upper = 0.0
+        for i in range(n):
+            below = p[ok + i] * x[xe + i]
+            a = p[om + i] * x[xw + i] + above - below
+            w = node_speed(a, p[oi + i], p[osl + i], p[ost + i], x[xw + i], stick)
+            x[xw + i] = w
+            if i > 0:
+                x[xe + i - 1] += dt * (upper - w)
+            upper = w
             above = below
-        for j in range(n):
-            x[xe + j] += dt * (x[xw + j] - x[xw + j + 1])
+        w = x[xw + n]
+        a = p[om + n] * w + above
+        inv_total = p[oi + n]
+        if on_bottom:
+            s = t_lob_slope(w, t_d, a1, a2, a3)
+            total = p[P_BIT_TOTAL]
+            if total + s < 0.5 * total:
+                s = 0.0
+            a += s * w - t_lob(w, t_d, a1, a2, a3)
+            inv_total = 1.0 / (total + s)
+        w = node_speed(a, inv_total, p[osl + n], p[ost + n], w, stick)
+        x[xw + n] = w
+        x[xe + n - 1] += dt * (upper - w)
         x[X_PHI_TOP] += dt * x[xw]
-        x[X_PHI_BIT] += dt * x[xw + n]
+        x[X_PHI_BIT] += dt * w
         work += dt * t2 * x[xw]
     x[X_WORK] = work
 
@@ -125,5 +140,5 @@ def energy(x: np.ndarray, p: np.ndarray) -> float:
     """Kinetic + strain energy [J] of state ``x`` (plain numpy, for checks)."""
     n = int(p[P_CELLS])
     k = p[P_HEAD:P_HEAD + n]
-    m = p[P_HEAD + n:P_HEAD + 2 * n + 1]
+    m = p[P_HEAD + n:P_HEAD + 2 * n + 1] * p[P_DT_SUB]
     return float(0.5 * np.dot(m, speeds(x, n) ** 2) + 0.5 * np.dot(k, twists(x, n) ** 2))
