@@ -96,8 +96,27 @@ def test_lockstep_processes_reproduce_the_monolithic_loop_on_the_string(tmp_path
     ref = run_monolithic(twin_config(with_timing(records, duration_s=seconds)))
     assert ref.omega1.max() > 1.0   # the string wound up and the bit broke free
     mono = np.column_stack([ref.phi2, ref.phi1, ref.omega2, ref.omega1, ref.t2_applied, ref.t_lob])
+    bag = tmp_path / 'bag'
     for one_process in (False, True):
-        result = run_scenario(s, records, tmp_path / f'run{int(one_process)}', one_process=one_process)
+        result = run_scenario(s, records, tmp_path / f'run{int(one_process)}', one_process=one_process,
+                              bag_dir=None if one_process else bag)
         assert result.exit_code == 0, result.messages
         assert len(result.samples) == int(seconds * 100) + 1
         np.testing.assert_array_equal(result.samples[:, 1:], mono)
+    # the profile along the string, recorded at 10 Hz: its top and bit points are the joint states' speeds
+    from rosbags.rosbag2 import Reader
+
+    from drill_twin.wire import decode_joint_state
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic == '/drill/string_profile']
+        assert len(conns) == 1
+        msgs = [decode_joint_state(bytes(raw)) for _c, _t, raw in reader.messages(connections=conns)]
+    assert len(msgs) == int(seconds * 10) + 1
+    for m in msgs:
+        k = round((m.sec + m.nanosec * 1e-9) * 100)
+        depth = np.array(m.position)
+        assert len(m.name) == 50 and depth[0] == 0.0 and depth[-1] == 3200.0 and np.all(np.diff(depth) > 0)
+        assert m.name[-1] == 'md_3200.0'
+        assert m.velocity[0] == ref.omega2[k] and m.velocity[-1] == ref.omega1[k]
+    late = np.array(msgs[-1].effort)
+    assert late[0] > late[-1] > 0.0   # torque falls from the surface to the bit: the wellbore holds the difference

@@ -70,6 +70,12 @@ class Device:
     finite_state: bool = True                   # a non-finite state after update is a failure
     # realtime, an input declared dead: (input name, value used last step, records, dt) -> value to use
     fallback: Callable[[str, float, Records, float], float] | None = None
+    # an along-the-device profile at a lower rate, beside the stepped outputs: (x, p) -> (positions [m],
+    # speeds [rad/s], torques [N m]) at fixed points, published on ``profile_topic`` every
+    # 1 / profile_rate_hz s (a sensor_msgs/JointState: one joint per point)
+    profile: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+    profile_topic: str = ''
+    profile_rate_hz: float = 10.0
 
     @property
     def output_names(self) -> tuple[str, ...]:

@@ -22,7 +22,7 @@ from .plant import PLANT
 from .spec import param
 from .string_file import CONTACTS, StringDescription, load_string
 from .string_grid import StringGrid, discretise
-from .string_model import (P_A1, P_A2, P_A3, P_CELLS, P_ON_BOTTOM, P_SIGMA_T, P_SIGMA_W, P_TD, X_HEAD,
+from .string_model import (P_A1, P_A2, P_A3, P_CELLS, P_HEAD, P_ON_BOTTOM, P_PROFILE, P_SIGMA_T, P_SIGMA_W, P_TD, X_HEAD,
                            X_NOISE, X_PHI_BIT, X_PHI_TOP, X_T2, X_T_MEAS, X_W_MEAS, pack_grid, state_size,
                            string_advance)
 
@@ -73,10 +73,34 @@ def string_of(params: StringPlantParams) -> tuple[StringDescription, StringGrid]
     return _GRIDS[key]
 
 
+PROFILE_POINTS = 50
+PROFILE_TOPIC = 'string_profile'
+
+
+def profile_nodes(cells: int, points: int = PROFILE_POINTS) -> np.ndarray:
+    """Node indices of the profile: ``points`` (at most every node) evenly along the string, top and bit included."""
+    return np.unique(np.round(np.linspace(0, cells, min(points, cells + 1))).astype(int))
+
+
 def pack(records: Records, dt: float) -> np.ndarray:
     _s, grid = string_of(records[StringPlantParams])
     n = records[NoiseParams]
-    return pack_grid(grid, dt, friction_vector(records[FrictionParams]), (n.sigma_omega2, n.sigma_t2))
+    nodes = profile_nodes(grid.cells)
+    depths = grid.node_md_m[nodes]
+    return np.concatenate((pack_grid(grid, dt, friction_vector(records[FrictionParams]), (n.sigma_omega2, n.sigma_t2),
+                                     nodes), depths))
+
+
+def profile(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(measured depth [m], speed [rad/s], string torque [N m]) at the profile's nodes: the torque at a
+    node is the mean of its two cells' G J twist / h (one cell at the top and at the bit)."""
+    n, count = int(p[P_CELLS]), int(p[P_PROFILE])
+    nodes = p[len(p) - 2 * count:len(p) - count].astype(int)
+    depths = p[len(p) - count:]
+    torque = p[P_HEAD:P_HEAD + n] * x[X_HEAD:X_HEAD + n]
+    at_node = np.concatenate((torque[:1], 0.5 * (torque[:-1] + torque[1:]), torque[-1:])) if n > 1 \
+        else np.concatenate((torque, torque))
+    return depths, x[X_HEAD + n + nodes], at_node[nodes]
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
@@ -120,4 +144,5 @@ STRING_PLANT = Device(
                   if s.name in ('phi2', 'omega2') else s for s in PLANT.outputs),
     state=('phi1', 'phi2', 't2_applied', 'noise_state', 'omega2_measured', 't2_measured', 'top_drive_work',
            'reserved', 'twist[cell]...', 'speed[node]...'),
-    pack=pack, initial=initial, update=update, output=output)
+    pack=pack, initial=initial, update=update, output=output,
+    profile=profile, profile_topic=PROFILE_TOPIC, profile_rate_hz=10.0)

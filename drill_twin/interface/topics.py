@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..core.wiring import TWIN, Topic, Wiring
+from ..core.wiring import PLANT_MODELS, TWIN, Topic, Wiring
 from ..wire import JointStateLayout, WireError, decode_joint_state
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -83,6 +83,10 @@ def recorded_topics(wiring: Wiring = TWIN) -> dict[str, tuple[str, bool]]:
             out[command.topic] = (FLOAT64, False)
     for name in wiring.names:
         out[f'{name}/{INPUT_MISSES}'] = (UINT64, False)
+    for w in (wiring, *PLANT_MODELS.values()):   # a device's profile, of whichever plant model runs
+        for device in w.devices.values():
+            if device.profile is not None:
+                out[device.profile_topic] = (JOINT_STATE, False)
     return out
 
 

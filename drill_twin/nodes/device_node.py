@@ -18,6 +18,7 @@ import math
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from ..core.device import NonFiniteStateError
@@ -25,7 +26,7 @@ from ..core.params import StartGateParams
 from ..core.spec import spec_of
 from ..core.wiring import TWIN, Wiring
 from ..interface.topics import CLOCK, ROS_CLOCK
-from ..wire import encode_clock
+from ..wire import JointStateLayout, encode_clock
 from . import qos
 from .runtime import EXIT_ERROR, NodeExit
 from .stepping import TwinNode
@@ -57,6 +58,11 @@ class DeviceNode(TwinNode):
             self.outputs.append((publish, [device.output_names.index(s) for s in topic.signals]))
         for command in device.commands:
             self._subscribe_command(command)
+        self.profile_every = max(1, round(self.timing.rate_hz / device.profile_rate_hz))
+        self.profile_pub = self.profile_layout = None
+        if device.profile is not None:   # the lower-rate profile: awaited at the end like the stepped outputs
+            self.profile_pub = self.create_publisher(JointState, device.profile_topic, self.qos)
+            self.publishers_.append(self.profile_pub)
         self.gate_topic = self.publishers_[0] if self.is_clock_source else None
         self.gate_subscribers = self.binding.records[StartGateParams].joint_states_subscribers \
             if self.is_clock_source else 0
@@ -91,6 +97,15 @@ class DeviceNode(TwinNode):
             self.get_logger().info(f'{command.topic} set to {msg.data:g} {spec.unit}')
 
         self.create_subscription(Float64, command.topic, on_command, qos.COMMAND)
+
+    def _publish_profile(self, step: int) -> None:
+        """The device's profile now: one joint per point (``md_<metres>``), position = where it is [m],
+        velocity = speed [rad/s], effort = torque [N m], stamped with the step's time."""
+        positions, speeds, torques = self.device.profile(self.state.x, self.state.p)
+        if self.profile_layout is None or len(self.profile_layout.name) != len(positions):
+            self.profile_layout = JointStateLayout([f'md_{m:.1f}' for m in positions], (len(positions),) * 3)
+        sec, nanosec = divmod(step * self.period_ns, 1_000_000_000)
+        self.profile_pub.publish(self.profile_layout.encode(sec, nanosec, [*positions, *speeds, *torques]))
 
     def on_parameters_changed(self, records: dict[type, Any]) -> None:
         self.state.set_records(records)
@@ -130,6 +145,8 @@ class DeviceNode(TwinNode):
         values = y.tolist()
         for publish, index in self.outputs:
             publish(step, [values[i] for i in index])
+        if self.profile_pub is not None and step % self.profile_every == 0:
+            self._publish_profile(step)
         if self.clock_pub is not None:
             clock = encode_clock(*divmod(step * self.period_ns, 1_000_000_000))
             if self.clock_listened():
