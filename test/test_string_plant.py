@@ -9,6 +9,8 @@ import subprocess
 import numpy as np
 
 from conftest import BIN, ROOT
+from drill_twin.analysis.string_profile import main as profile_main
+from drill_twin.analysis.string_profile import plot_profile, read_profile
 from drill_twin.core.config import load_scenario, resolve, twin_config, with_timing
 from drill_twin.core.plant import PLANT
 from drill_twin.core.string_plant import STRING_PLANT
@@ -120,3 +122,13 @@ def test_lockstep_processes_reproduce_the_monolithic_loop_on_the_string(tmp_path
         assert m.velocity[0] == ref.omega2[k] and m.velocity[-1] == ref.omega1[k]
     late = np.array(msgs[-1].effort)
     assert late[0] > late[-1] > 0.0   # torque falls from the surface to the bit: the wellbore holds the difference
+    profile = read_profile(bag)
+    assert profile.speed.shape == profile.torque.shape == (len(msgs), 50)
+    np.testing.assert_array_equal(profile.speed[:, -1], ref.omega1[::10])
+    for png in plot_profile(profile, tmp_path / 'plots'):
+        assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
+
+
+def test_profile_plots_refuse_a_bag_without_a_profile(tmp_path, capsys):
+    assert profile_main([str(tmp_path / 'none')]) == 2
+    assert 'none' in capsys.readouterr().err
