@@ -141,7 +141,7 @@ class _Door:
         self.where = where
 
     def fail(self, key: str, problem: str) -> None:
-        raise StringFileError(f'{self.where}: {key} {problem}')
+        raise StringFileError(f"{self.where}: {key}{'' if problem.startswith('=') else ' '}{problem}")
 
     def mapping(self, value: Any, key: str, allowed: tuple[str, ...] | set[str],
                 required: tuple[str, ...] | set[str]) -> dict:
