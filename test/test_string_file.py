@@ -80,7 +80,6 @@ def test_a_bad_file_is_refused_with_one_line_naming_the_key(tmp_path, case):
     assert '\n' not in message
     assert message.startswith(f'{tmp_path / "bad.yaml"}: {key}'), message
     assert f'{key} =' not in message   # key=value, as the parameter messages write it
-    assert f'{key} =' not in message   # key=value, as the parameter messages write it
 
 
 def test_not_yaml_and_missing_files_are_refused(tmp_path):
