@@ -25,8 +25,8 @@ import numpy as np
 
 from .core.friction import t_lob, t_lob_slope
 from .core.params import ControllerParams, SetpointParams, TimingParams
-from .core.string_model import (P_A1, P_A2, P_A3, P_BIT_TOTAL, P_CELLS, P_DT_SUB, P_HEAD, P_ON_BOTTOM, P_STICK, P_SUBSTEPS,
-                                P_TD, X_HEAD, X_PHI_BIT, X_PHI_TOP, X_WORK, string_advance)
+from .core.string_model import (P_A1, P_A2, P_A3, P_BIT_TOTAL, P_CELLS, P_DT_SUB, P_HEAD, P_ON_BOTTOM, P_STICK,
+                                P_SUBSTEPS, P_TD, X_HEAD, X_PHI_BIT, X_PHI_TOP, X_WORK, string_advance)
 from .core.string_plant import StringPlantParams, string_of
 from .core.twin import TwinConfig, run_monolithic
 

@@ -47,8 +47,8 @@ def read_profile(path: str | Path) -> Profile:
     depth = np.asarray(rows[0][1], dtype=float)
     if any(len(r[1]) != len(depth) for r in rows):
         raise BagError(f'{path}: {topic.name} changes its number of points during the run')
-    return Profile(t=np.array([r[0] for r in rows]), depth_m=depth,
-                   speed=np.array([r[2] for r in rows], dtype=float), torque=np.array([r[3] for r in rows], dtype=float))
+    return Profile(t=np.array([r[0] for r in rows]), depth_m=depth, speed=np.array([r[2] for r in rows], dtype=float),
+                   torque=np.array([r[3] for r in rows], dtype=float))
 
 
 def plot_profile(p: Profile, out_dir: Path, snapshots: int = 6) -> list[Path]:
@@ -78,7 +78,8 @@ def plot_profile(p: Profile, out_dir: Path, snapshots: int = 6) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='python -m drill_twin.analysis.string_profile', description=__doc__.split('\n')[0])
+    ap = argparse.ArgumentParser(prog='python -m drill_twin.analysis.string_profile',
+                                 description=__doc__.split('\n')[0])
     ap.add_argument('bag', help='a recorded run of the string plant')
     ap.add_argument('--out', default=None, help='where the PNGs go (default: results/<bag name>)')
     ap.add_argument('--snapshots', type=int, default=6, help='snapshot times (default 6)')

@@ -30,6 +30,7 @@ from .params import (CompensatorParams, ControllerParams, DriveParams, Drillstri
 from .twin import TwinConfig
 from .yaml_file import read_yaml
 from .string_file import StringFileError
+from .string_equivalent import two_inertia_equivalent
 from .string_plant import StringPlantParams, string_of
 from .wiring import PLANT_MODELS, TWIN, Wiring
 
@@ -167,7 +168,13 @@ def load_scenario(path: Path) -> Scenario:
             raise ConfigError(f"{where}string={s['string']!r} must be the path of a string description file")
         overrides['plant']['string_file'] = _beside(Path(path), s['string'])
     for node in NODES:  # check every value now, before any node starts (the string file too)
-        records_for(node, overrides[node], origin=where, wiring=wiring)
+        checked = records_for(node, overrides[node], origin=where, wiring=wiring)
+        if node == 'plant' and StringPlantParams in checked:
+            model_of_string = asdict(two_inertia_equivalent(string_of(checked[StringPlantParams])[0]))
+    if model == 'string':   # what the observer and controllers assume: the string's two-inertia equivalent
+        for node in ('controller', 'friction_compensator'):
+            for key, value in model_of_string.items():
+                overrides[node].setdefault(key, value)
     return Scenario(name=name, description=str(s.get('description', '')), duration_s=float(duration),
                     overrides=overrides, plant_model=model)
 

@@ -22,8 +22,8 @@ from .plant import PLANT
 from .spec import param
 from .string_file import CONTACTS, StringDescription, load_string
 from .string_grid import StringGrid, discretise
-from .string_model import (P_A1, P_A2, P_A3, P_CELLS, P_HEAD, P_ON_BOTTOM, P_PROFILE, P_SIGMA_T, P_SIGMA_W, P_TD, X_HEAD,
-                           X_NOISE, X_PHI_BIT, X_PHI_TOP, X_T2, X_T_MEAS, X_W_MEAS, pack_grid, state_size,
+from .string_model import (P_A1, P_A2, P_A3, P_CELLS, P_HEAD, P_ON_BOTTOM, P_PROFILE, P_SIGMA_T, P_SIGMA_W, P_TD,
+                           X_HEAD, X_NOISE, X_PHI_BIT, X_PHI_TOP, X_T2, X_T_MEAS, X_W_MEAS, pack_grid, state_size,
                            string_advance)
 
 BIT_CONTACTS = ('from_file', *CONTACTS)
