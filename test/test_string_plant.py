@@ -125,6 +125,12 @@ def test_lockstep_processes_reproduce_the_monolithic_loop_on_the_string(tmp_path
     profile = read_profile(bag)
     assert profile.speed.shape == profile.torque.shape == (len(msgs), 50)
     np.testing.assert_array_equal(profile.speed[:, -1], ref.omega1[::10])
+    # a monolithic run's bag holds the same profile, replayed from its applied torques
+    from drill_twin.bag.from_run import write_run_bag
+    write_run_bag(ref, with_timing(records, duration_s=seconds), tmp_path / 'mono', 10_000_000)
+    mono_profile = read_profile(tmp_path / 'mono')
+    for name in ('t', 'depth_m', 'speed', 'torque'):
+        np.testing.assert_array_equal(getattr(mono_profile, name), getattr(profile, name))
     for png in plot_profile(profile, tmp_path / 'plots'):
         assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
 

@@ -11,7 +11,7 @@ import yaml
 from ..core.config import ros_parameter_file
 from ..core.wiring import TWIN
 from ..interface import qos
-from ..interface.topics import CLOCK, CLOCK_TYPE, JOINT_STATE, layout
+from ..interface.topics import CLOCK, CLOCK_TYPE, JOINT_STATE, layout, profile_layout
 from ..wire import encode_clock
 from .writer import PARAMETERS_KEY, BagContents, BagWriter
 
@@ -29,10 +29,29 @@ def write_run_bag(run: Any, records: dict[str, dict[type, Any]], bag_dir: Path, 
     clock = writer.add_topic(f'/{namespace}/{CLOCK}', CLOCK_TYPE, profiles)
     snapshot = yaml.safe_dump(ros_parameter_file(records, namespace), sort_keys=False)
     writer.add_metadata(PARAMETERS_KEY, snapshot)
+    profile = _profile(writer, run, records, period_ns, namespace, profiles)
     for k in range(len(run.t)):
         ns = k * period_ns
         sec, nsec = divmod(ns, 1_000_000_000)
         writer.write(clock, encode_clock(sec, nsec), ns, ns)
         for channel, lay, columns in channels:
             writer.write(channel, lay.encode(sec, nsec, [float(c[k]) for c in columns]), ns, ns)
+        if profile is not None and k in profile[1]:
+            profile_channel, rows, profile_lay = profile
+            writer.write(profile_channel, profile_lay.encode(sec, nsec, rows[k]), ns, ns)
     return writer.close({PARAMETERS_KEY: snapshot, SOURCE_KEY: 'monolithic loop (drill-twin monolithic --bag)'})
+
+
+def _profile(writer: BagWriter, run: Any, records: dict[str, dict[type, Any]], period_ns: int, namespace: str,
+             profiles: list) -> tuple[Any, dict[int, list[float]], Any] | None:
+    """The string plant's profile as its node publishes it, replayed from the run's applied torques:
+    (channel, step -> message values, layout), or None for a plant without one."""
+    from ..core.string_plant import STRING_PLANT, StringPlantParams, replay_profile
+    plant = records.get(TWIN.clock_source, {})
+    if StringPlantParams not in plant:
+        return None
+    steps, depths, speeds, torques = replay_profile(plant, period_ns * 1e-9, run.t2_applied,
+                                                    STRING_PLANT.profile_every(1e9 / period_ns))
+    channel = writer.add_topic(f'/{namespace}/{STRING_PLANT.profile_topic}', JOINT_STATE, profiles)
+    rows = {int(k): [*depths, *w, *t] for k, w, t in zip(steps, speeds, torques)}
+    return channel, rows, profile_layout(depths)

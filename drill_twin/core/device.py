@@ -77,6 +77,10 @@ class Device:
     profile_topic: str = ''
     profile_rate_hz: float = 10.0
 
+    def profile_every(self, rate_hz: float) -> int:
+        """Steps between two profile samples at exchange rate ``rate_hz`` (steps 0, n, 2n, ...)."""
+        return max(1, round(rate_hz / self.profile_rate_hz))
+
     @property
     def output_names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.outputs)

@@ -110,6 +110,25 @@ def initial(records: Records, dt: float) -> np.ndarray:
     return x
 
 
+def replay_profile(records: Records, dt: float, t2_applied: np.ndarray, every: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(steps, depths [m], speeds, torques) of the profile of a run whose plant applied ``t2_applied``
+    (one per step, step 0 first), at steps 0, every, 2 every, ...: the plant's state depends only on its
+    input, so feeding it the run's applied torques through the same kernels gives the run's states exactly."""
+    p, x = pack(records, dt), initial(records, dt)
+    u = np.zeros(1)
+    steps, rows = [], []
+    for k in range(len(t2_applied)):
+        if k > 0:
+            u[0] = t2_applied[k]
+            update((k - 1) * dt, x, u, p)
+        if k % every == 0:
+            steps.append(k)
+            rows.append(profile(x, p))
+    depths = rows[0][0] if rows else np.zeros(0)
+    return (np.array(steps), depths, np.array([r[1] for r in rows]), np.array([r[2] for r in rows]))
+
+
 @device_kernel
 def update(t, x, u, p):
     """Advance the string over one period with T2 = u[0] held; then the surface sensors (as PLANT)."""

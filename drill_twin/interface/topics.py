@@ -24,6 +24,12 @@ TIME_TYPE = 'builtin_interfaces/msg/Time'
 WALL_CLOCK_FROM_S = 946_684_800   # 2000-01-01: a later stamp is ROS (wall) time (realtime), an earlier one simulation time
 
 
+def profile_layout(positions) -> JointStateLayout:
+    """The layout of a device's profile message: one joint ``md_<metres>`` per point; position = where the
+    point is [m], velocity = its speed [rad/s], effort = its torque [N m]."""
+    return JointStateLayout([f'md_{m:.1f}' for m in positions], (len(positions),) * 3)
+
+
 @lru_cache(maxsize=None)
 def layout(topic: Topic) -> JointStateLayout:
     """The layout the twin's own publisher writes on ``topic``."""

@@ -25,8 +25,8 @@ from ..core.device import NonFiniteStateError
 from ..core.params import StartGateParams
 from ..core.spec import spec_of
 from ..core.wiring import TWIN, Wiring
-from ..interface.topics import CLOCK, ROS_CLOCK
-from ..wire import JointStateLayout, encode_clock
+from ..interface.topics import CLOCK, ROS_CLOCK, profile_layout
+from ..wire import encode_clock
 from . import qos
 from .runtime import EXIT_ERROR, NodeExit
 from .stepping import TwinNode
@@ -58,7 +58,7 @@ class DeviceNode(TwinNode):
             self.outputs.append((publish, [device.output_names.index(s) for s in topic.signals]))
         for command in device.commands:
             self._subscribe_command(command)
-        self.profile_every = max(1, round(self.timing.rate_hz / device.profile_rate_hz))
+        self.profile_every = device.profile_every(self.timing.rate_hz)
         self.profile_pub = self.profile_layout = None
         if device.profile is not None:   # the lower-rate profile: awaited at the end like the stepped outputs
             self.profile_pub = self.create_publisher(JointState, device.profile_topic, self.qos)
@@ -99,11 +99,11 @@ class DeviceNode(TwinNode):
         self.create_subscription(Float64, command.topic, on_command, qos.COMMAND)
 
     def _publish_profile(self, step: int) -> None:
-        """The device's profile now: one joint per point (``md_<metres>``), position = where it is [m],
-        velocity = speed [rad/s], effort = torque [N m], stamped with the step's time."""
+        """The device's profile now (layout: :func:`~drill_twin.interface.topics.profile_layout`), stamped
+        with the step's time."""
         positions, speeds, torques = self.device.profile(self.state.x, self.state.p)
         if self.profile_layout is None or len(self.profile_layout.name) != len(positions):
-            self.profile_layout = JointStateLayout([f'md_{m:.1f}' for m in positions], (len(positions),) * 3)
+            self.profile_layout = profile_layout(positions)
         sec, nanosec = divmod(step * self.period_ns, 1_000_000_000)
         self.profile_pub.publish(self.profile_layout.encode(sec, nanosec, [*positions, *speeds, *torques]))
 
