@@ -138,3 +138,14 @@ def test_lockstep_processes_reproduce_the_monolithic_loop_on_the_string(tmp_path
 def test_profile_plots_refuse_a_bag_without_a_profile(tmp_path, capsys):
     assert profile_main([str(tmp_path / 'none')]) == 2
     assert 'none' in capsys.readouterr().err
+
+
+def test_a_node_process_picks_its_plant_model_from_its_arguments(tmp_path):
+    from drill_twin.nodes.plant_model import plant_model_from_args
+    assert plant_model_from_args(['plant', '--ros-args', '-p', 'string_file:=x.yaml']) == 'string'
+    assert plant_model_from_args(['plant', '--ros-args', '-p', 'k:=400.0']) == 'two_inertia'
+    own, other = tmp_path / 'own.yaml', tmp_path / 'other.yaml'
+    own.write_text('/drill/plant:\n  ros__parameters:\n    string_file: x.yaml\n')
+    other.write_text('/drill/controller:\n  ros__parameters:\n    string_file: x.yaml\n')
+    assert plant_model_from_args(['twin', '--ros-args', '--params-file', str(own)]) == 'string'
+    assert plant_model_from_args(['twin', '--ros-args', '--params-file', str(other)]) == 'two_inertia'
