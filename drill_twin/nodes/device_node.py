@@ -38,7 +38,8 @@ class DeviceNode(TwinNode):
         self.is_clock_source = name == wiring.clock_source
         self.phase = wiring.realtime_phase(name)   # realtime: where in the period it ticks
         self.grace = wiring.realtime_grace         # realtime: how long it waits for a late input
-        super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())), **kwargs)
+        super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())),
+                         wiring=wiring, **kwargs)
         self.device = device
         self.state = device.instance(self.binding.records, self.timing.dt)
         sources = wiring.sources(name)

@@ -26,7 +26,7 @@ from std_msgs.msg import UInt64
 
 from ..core.params import TimingParams
 from ..core.twin import warm_up
-from ..core.wiring import Topic
+from ..core.wiring import TWIN, Topic, Wiring
 from ..interface.door import Door, step_of
 from ..interface.topics import INPUT_MISSES, layout
 from . import qos
@@ -59,13 +59,13 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
     """Base of the plant, top_drive, friction_compensator and controller nodes."""
 
     def __init__(self, name: str, records: Sequence[type], intra_process_bus: IntraProcessBus | None = None,
-                 **kwargs: Any) -> None:
+                 wiring: Wiring = TWIN, **kwargs: Any) -> None:
         kwargs.setdefault('namespace', NAMESPACE)
         super().__init__(name, **kwargs)
         self.bus = intra_process_bus
         self._outside: list[OutsideListeners] = []
         self.gated: list[tuple[Any, int]] = []   # (publisher, twin subscribers): held until matched
-        warm_up()   # no kernel loading once the clock runs
+        warm_up(wiring)   # no kernel loading once the clock runs (the kernels of the devices that run)
         self.binding = ParameterBinding(self, [TimingParams, *records])
         recs = self.binding.load()   # raises ParameterError for a bad start-up value
         self.timing: TimingParams = recs[TimingParams]
