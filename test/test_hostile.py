@@ -178,7 +178,7 @@ def _stopped(procs: dict) -> dict[str, str]:
     return outs
 
 
-STOP_WAIT_S = 16.0   # a controlled stop from 10 rad/s: 5 s to rest, a few s of release (test_safe_stop: < 12 s)
+STOP_WAIT_S = 20.0   # a controlled stop from 10 rad/s: 3 s hold, 5 s to rest, a few s of release (test_safe_stop)
 
 
 @pytest.mark.parametrize('victim', TWIN.names)

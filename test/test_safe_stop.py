@@ -55,16 +55,16 @@ def run(kill_s: float, after_s: float, dead: tuple[bool, bool], revive_s: float 
 # kills at several phases of the bit's oscillation around 10 rad/s (it swings 7-13 rad/s there)
 @pytest.mark.parametrize('kill_s', [15.0, 22.0, 33.0, 40.0, 55.0])
 def test_a_lost_torque_command_stops_the_table_then_releases_the_torque_without_backspin(kill_s):
-    got = run(kill_s, after_s=20.0, dead=(True, False))
+    got = run(kill_s, after_s=25.0, dead=(True, False))
     assert got['omega2'][0] > 8.0 and got['omega1'][0] > 5.0          # it was turning
     assert got['omega1'].min() > -BACKSPIN_RAD_S, got['omega1'].min()
     assert got['omega2'].min() > -BACKSPIN_RAD_S, got['omega2'].min()
-    late = got['t'] > 12.0
+    late = got['t'] > 3.0 + 12.0   # the hold (stop_delay_s), then the stop and the release
     assert np.abs(got['t2_delivered'][late]).max() < RESIDUAL_TORQUE_NM
     assert np.abs(got['omega2'][late]).max() < 0.5 and np.abs(got['omega1'][late]).max() < 0.5
-    # a controlled stop, not a cut: one second in, the table still turns and the drive still drives it
-    one_s = np.searchsorted(got['t'], 1.0)
-    assert got['omega2'][one_s] > 7.0, got['omega2'][one_s]
+    # a controlled stop, not a cut: through the hold the table keeps its speed
+    hold = got['t'] < 3.0
+    assert np.abs(got['omega2'][hold] - got['omega2'][0]).max() < 0.5, got['omega2'][hold]
 
 
 def test_a_lost_table_speed_ramps_the_torque_to_zero_at_the_safe_ramp():

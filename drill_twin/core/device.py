@@ -72,6 +72,16 @@ class Device:
     # ``inputs(newest, used, dead)`` gives the input vector to use from the newest samples, the vector
     # used the step before and which inputs are dead, and whose ``reset()`` ends the safe state
     safe_state: Callable[[Records, float], Any] | None = None
+    # an along-the-device profile at a lower rate, beside the stepped outputs: (x, p) -> (positions [m],
+    # speeds [rad/s], torques [N m]) at fixed points, published on ``profile_topic`` every
+    # 1 / profile_rate_hz s (a sensor_msgs/JointState: one joint per point)
+    profile: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+    profile_topic: str = ''
+    profile_rate_hz: float = 10.0
+
+    def profile_every(self, rate_hz: float) -> int:
+        """Steps between two profile samples at exchange rate ``rate_hz`` (steps 0, n, 2n, ...)."""
+        return max(1, round(rate_hz / self.profile_rate_hz))
 
     @property
     def output_names(self) -> tuple[str, ...]:

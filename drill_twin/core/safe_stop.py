@@ -5,10 +5,11 @@ Cutting the torque of a turning, wound-up string releases its stored torque at o
 spins the table (and then the bit) backwards, the *backspin* that top drives' torque-release
 functions exist to prevent. So the drive falls back to a speed loop of its own:
 
-1. **Ramp to rest.** The speed target starts at the table speed Omega2 at the loss and falls to 0 at
-   ``stop_deceleration``. A PI speed loop (``speed_loop_gain``, ``speed_loop_integral_gain``) tracks
-   it, its integral starting at the last torque command used (a bumpless transfer), every command
-   within the drive's torque limit K I_max.
+1. **Hold, then ramp to rest.** The speed target is the table speed Omega2 at the loss, held for
+   ``stop_delay_s`` (an outage shorter than that leaves the rig turning as it was, and the controller
+   takes over a rig in the state it left), then falls to 0 at ``stop_deceleration``. A PI speed loop
+   (``speed_loop_gain``, ``speed_loop_integral_gain``) tracks it, its integral starting at the last
+   torque command used (a bumpless transfer), every command within the drive's torque limit K I_max.
 2. **Release.** Once the target is 0 and the table at rest (under AT_REST) the loop holds the table
    there while its torque limit falls to 0 at ``torque_release_rate``, never above the torque the loop
    asks for (so from the torque that holds the table against the string). As the limit falls below the
@@ -36,6 +37,9 @@ CHOSEN = 'chosen for a controlled stop of a top drive; no source in the seed'
 class SafeStopParams:
     """The top drive's own speed loop, used only while its torque command is dead (realtime)."""
 
+    stop_delay_s: float = param(3.0, 's', 'controlled stop: first the speed loop holds the table speed it had at '
+                                'the loss for this long (a short outage then leaves the rig where it was), '
+                                'then ramps it to rest', CHOSEN, min=0.0, max=3600.0)
     stop_deceleration: float = param(2.0, 'rad/s^2', 'controlled stop: the speed target falls from the table '
                                      'speed to 0 at this rate (5 s from 10 rad/s)', CHOSEN, min=0.0,
                                      min_exclusive=True, max=100.0)
@@ -63,6 +67,7 @@ class ControlledStop:
 
     def reset(self) -> None:
         self.active = False
+        self.held_s = 0.0       # [s] in the safe state so far
         self.target = 0.0       # [rad/s] speed target
         self.integral = 0.0     # [N m] the speed loop's integral action
         self.limit = None       # [N m] the release phase's torque limit (None before it)
@@ -82,8 +87,10 @@ class ControlledStop:
 
     def _speed_loop(self, omega2: float) -> float:
         p, dt = self.p, self.dt
-        fall = p.stop_deceleration * dt
-        self.target -= min(fall, max(-fall, self.target))
+        self.held_s += dt
+        if self.held_s > p.stop_delay_s:   # the hold is over: ramp to rest
+            fall = p.stop_deceleration * dt
+            self.target -= min(fall, max(-fall, self.target))
         error = self.target - omega2
         limit = self.torque_limit
         if self.limit is None and self.target == 0.0 and abs(omega2) < AT_REST:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..core.wiring import TWIN, Topic, Wiring
+from ..core.wiring import PLANT_MODELS, TWIN, Topic, Wiring
 from ..wire import JointStateLayout, WireError, decode_joint_state
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -22,6 +22,12 @@ INPUT_MISSES = 'input_misses'   # per node: inputs held for lack of a fresh samp
 RUN_START = 'run_start'   # realtime: the ROS time of the run's step 0, from the clock source, latched
 TIME_TYPE = 'builtin_interfaces/msg/Time'
 WALL_CLOCK_FROM_S = 946_684_800   # 2000-01-01: a later stamp is ROS (wall) time (realtime), an earlier one simulation time
+
+
+def profile_layout(positions) -> JointStateLayout:
+    """The layout of a device's profile message: one joint ``md_<metres>`` per point; position = where the
+    point is [m], velocity = its speed [rad/s], effort = its torque [N m]."""
+    return JointStateLayout([f'md_{m:.1f}' for m in positions], (len(positions),) * 3)
 
 
 @lru_cache(maxsize=None)
@@ -83,6 +89,10 @@ def recorded_topics(wiring: Wiring = TWIN) -> dict[str, tuple[str, bool]]:
             out[command.topic] = (FLOAT64, False)
     for name in wiring.names:
         out[f'{name}/{INPUT_MISSES}'] = (UINT64, False)
+    for w in (wiring, *PLANT_MODELS.values()):   # a device's profile, of whichever plant model runs
+        for device in w.devices.values():
+            if device.profile is not None:
+                out[device.profile_topic] = (JOINT_STATE, False)
     return out
 
 

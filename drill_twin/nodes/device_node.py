@@ -18,13 +18,14 @@ import math
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from ..core.device import NonFiniteStateError
 from ..core.params import StartGateParams
 from ..core.spec import spec_of
 from ..core.wiring import TWIN, Wiring
-from ..interface.topics import CLOCK, ROS_CLOCK
+from ..interface.topics import CLOCK, ROS_CLOCK, profile_layout
 from ..wire import encode_clock
 from . import qos
 from .runtime import EXIT_ERROR, NodeExit
@@ -37,7 +38,8 @@ class DeviceNode(TwinNode):
         self.is_clock_source = name == wiring.clock_source
         self.phase = wiring.realtime_phase(name)   # realtime: where in the period it ticks
         self.grace = wiring.realtime_grace         # realtime: how long it waits for a late input
-        super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())), **kwargs)
+        super().__init__(name, (*device.records, *((StartGateParams,) if self.is_clock_source else ())),
+                         wiring=wiring, **kwargs)
         self.device = device
         self.state = device.instance(self.binding.records, self.timing.dt)
         sources = wiring.sources(name)
@@ -57,6 +59,11 @@ class DeviceNode(TwinNode):
             self.outputs.append((publish, [device.output_names.index(s) for s in topic.signals]))
         for command in device.commands:
             self._subscribe_command(command)
+        self.profile_every = device.profile_every(self.timing.rate_hz)
+        self.profile_pub = self.profile_layout = None
+        if device.profile is not None:   # the lower-rate profile: awaited at the end like the stepped outputs
+            self.profile_pub = self.create_publisher(JointState, device.profile_topic, self.qos)
+            self.publishers_.append(self.profile_pub)
         self.gate_topic = self.publishers_[0] if self.is_clock_source else None
         self.gate_subscribers = self.binding.records[StartGateParams].joint_states_subscribers \
             if self.is_clock_source else 0
@@ -93,6 +100,15 @@ class DeviceNode(TwinNode):
             self.get_logger().info(f'{command.topic} set to {msg.data:g} {spec.unit}')
 
         self.create_subscription(Float64, command.topic, on_command, qos.COMMAND)
+
+    def _publish_profile(self, step: int) -> None:
+        """The device's profile now (layout: :func:`~drill_twin.interface.topics.profile_layout`), stamped
+        with the step's time."""
+        positions, speeds, torques = self.device.profile(self.state.x, self.state.p)
+        if self.profile_layout is None or len(self.profile_layout.name) != len(positions):
+            self.profile_layout = profile_layout(positions)
+        sec, nanosec = divmod(step * self.period_ns, 1_000_000_000)
+        self.profile_pub.publish(self.profile_layout.encode(sec, nanosec, [*positions, *speeds, *torques]))
 
     def on_parameters_changed(self, records: dict[type, Any]) -> None:
         self.state.set_records(records)
@@ -135,6 +151,8 @@ class DeviceNode(TwinNode):
         values = y.tolist()
         for publish, index in self.outputs:
             publish(step, [values[i] for i in index])
+        if self.profile_pub is not None and step % self.profile_every == 0:
+            self._publish_profile(step)
         if self.clock_pub is not None:
             clock = encode_clock(*divmod(step * self.period_ns, 1_000_000_000))
             if self.clock_listened():

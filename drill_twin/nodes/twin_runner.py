@@ -129,7 +129,8 @@ def device_main(args: list[str] | None = None) -> int:
     if refusal is not None:
         print(refusal, file=sys.stderr)
         return EXIT_BAD_PARAMETER
-    return run_twin([name], argv)
+    from .plant_model import wiring_from_args
+    return run_twin([name], argv, wiring=wiring_from_args(argv))
 
 
 if __name__ == '__main__':
