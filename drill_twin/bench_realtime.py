@@ -135,6 +135,7 @@ def measure(scenario, records, run_dir: Path, duration_s: float) -> RealtimeCost
     records = with_timing(records, duration_s=duration_s, clock_mode='realtime')
     sampler = ProcSampler(str(run_dir))
     result = run_scenario(scenario, records, run_dir, stop_requested=sampler)
+    result.raise_if_interrupted()
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
     period = 1.0 / records['plant'][TimingParams].rate_hz

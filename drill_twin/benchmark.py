@@ -89,6 +89,7 @@ def _launched(one_process: bool, bag_dir: Path | None) -> tuple[float, float, fl
         launched = time.monotonic()
         result = run_scenario(scenario, records, Path(d) / 'bench', bag_dir=bag_dir, one_process=one_process,
                               stop_requested=sampler)
+    result.raise_if_interrupted()
     if result.exit_code != 0:
         raise RuntimeError('; '.join(result.messages))
     startup = next((t for t, k in result.arrivals if k >= 1), float('nan')) - launched

@@ -16,11 +16,11 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Sequence
 
 from .bag.reader import BagError
-from .bag.writer import BagExistsError
 from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_export, cmd_monolithic, cmd_paper,
                        cmd_redrive, cmd_repair, cmd_report, cmd_run)
 from .core.config import ConfigError
@@ -168,14 +168,38 @@ def _main(argv: Sequence[str] | None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, BagError, BagExistsError) as exc:   # bad input: one line, exit 2
-        print(f'drill-twin: error: {exc}', file=sys.stderr)
-        return 2
+    except (ConfigError, BagError) as exc:   # bad input: one line, exit 2
+        return _error(str(exc), 2)
     except NonFiniteStateError as exc:
-        print(f'drill-twin: error: {exc}', file=sys.stderr)
-        return 1
+        return _error(str(exc), 1)
     except KeyboardInterrupt:
         return 130
+    except OSError as exc:   # the system refused a file (read-only, full, missing): the environment, exit 2
+        where = f'{exc.filename}: ' if exc.filename else ''
+        return _error(f'{where}{exc.strerror or exc}', 2)
+    except Exception as exc:   # a bug: its traceback into a log file, one line here
+        return _error(f'internal error ({type(exc).__name__}: {exc}); the traceback is in {_crash_log()}; '
+                      'please report it', 1)
+
+
+def _error(text: str, code: int) -> int:
+    print('drill-twin: error: ' + ' '.join(text.split()), file=sys.stderr)
+    return code
+
+
+def _crash_log() -> str:
+    """Write the traceback being handled to a file of its own; its path."""
+    import tempfile
+    import traceback
+    try:
+        from .core.cache import cache_dir
+        folder = str(cache_dir('errors'))
+    except OSError:
+        folder = tempfile.gettempdir()
+    fd, path = tempfile.mkstemp(prefix='drill-twin-', suffix='.log', dir=folder)
+    with os.fdopen(fd, 'w') as f:
+        f.write(' '.join(sys.argv) + '\n' + traceback.format_exc())
+    return path
 
 
 if __name__ == '__main__':

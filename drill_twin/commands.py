@@ -9,9 +9,17 @@ from pathlib import Path
 from .core.config import ConfigError, Scenario, load_scenario, resolve, twin_config
 from .core.summary import summarize
 from .core.twin import run_monolithic
+from .outputs import (StagedDir, bag_dir_of, check_dir, check_file, check_name, check_namespace,
+                      write_text)
 from .paths import default_params_file, scenario_path
+from .preflight import check_ros_environment, parse_sets
 
 PAPER_SCENARIOS = ('paper_pi_compensation', 'paper_open_loop')
+
+
+def _inputs(args: argparse.Namespace) -> tuple[Path, ...]:
+    """The files a scenario verb reads (no output may be or hold them)."""
+    return (scenario_path(args.scenario), Path(args.params) if args.params else default_params_file())
 
 
 def _load(args: argparse.Namespace) -> tuple[Scenario, dict]:
@@ -21,7 +29,15 @@ def _load(args: argparse.Namespace) -> tuple[Scenario, dict]:
 
 
 def cmd_monolithic(args: argparse.Namespace) -> int:
+    from .bag.writer import prepare_bag_dir_check
+    from .core.params import TimingParams
     scenario, records = _load(args)
+    timing = records['plant'][TimingParams]
+    if timing.steps < 1:
+        raise ConfigError(f'{scenario.name}: duration_s={timing.duration_s:g} at rate_hz={timing.rate_hz:g} is '
+                          'not one step; give a longer duration')
+    if args.bag:   # before the simulation: an output that would be refused after it is refused now
+        prepare_bag_dir_check(Path(args.bag), args.overwrite, _inputs(args))
     t0 = time.perf_counter()
     traj = run_monolithic(twin_config(records))
     wall = time.perf_counter() - t0
@@ -30,8 +46,6 @@ def cmd_monolithic(args: argparse.Namespace) -> int:
         print('  ' + line)
     if args.bag:
         from .bag.from_run import write_run_bag
-        from .core.params import TimingParams
-        timing = records["plant"][TimingParams]
         contents = write_run_bag(traj, records, Path(args.bag), timing.period_ns, overwrite=args.overwrite)
         print(f'  wrote {args.bag}: {sum(t.count for t in contents.topics)} messages, the topics of a recorded run '
               '(drill-twin analyze / compare / export read it)')
@@ -39,10 +53,15 @@ def cmd_monolithic(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from .bag.writer import prepare_bag_dir_check
     from .launcher import run_scenario
     scenario, records = _load(args)
-    name = args.name or scenario.name
-    run_dir = Path(args.log_dir) / name
+    name = check_name(args.name) if args.name else scenario.name
+    args.namespace = check_namespace(args.namespace)
+    run_dir = check_log_dir(Path(args.log_dir) / name)
+    if not args.no_record:
+        prepare_bag_dir_check(Path(args.bag_dir) / name, args.overwrite, _inputs(args))
+    check_ros_environment()
     print(f'{name}: {scenario.description or scenario.name}')
     layout = 'composed in one process' if args.one_process else 'in four processes'
     print(f'  four nodes {layout}, namespace /{args.namespace}, logs in {run_dir}/')
@@ -51,7 +70,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f'  recording to {bag_dir}/')
     result = run_scenario(scenario, records, run_dir, namespace=args.namespace,
                           progress=None if args.quiet else sys.stdout, bag_dir=bag_dir, overwrite=args.overwrite,
-                          one_process=args.one_process)
+                          one_process=args.one_process, inputs=_inputs(args))
     for m in result.messages:
         print(f'  error: {m}' if result.exit_code else f'  {m}', file=sys.stderr if result.exit_code else sys.stdout)
     if result.summary is not None:
@@ -63,17 +82,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
+def check_log_dir(run_dir: Path) -> Path:
+    """A run's log directory (node logs, parameters.yaml, joint_states.csv): a directory or new, writable."""
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ConfigError(f'--log-dir: {run_dir} exists and is not a directory')
+    check_file(run_dir / 'parameters.yaml', what='--log-dir')
+    return run_dir
+
+
 def _write_csv(path: Path, samples, records) -> None:
     from .core.params import TimingParams
     dt = records['plant'][TimingParams].dt
-    with open(path, 'w') as f:
-        f.write('t_s,phi2_rad,phi1_rad,omega2_rad_s,omega1_rad_s,t2_applied_Nm,t_lob_Nm\n')
-        for row in samples:
-            f.write(','.join([f'{row[0] * dt:.9f}'] + [repr(float(v)) for v in row[1:]]) + '\n')
+    lines = ['t_s,phi2_rad,phi1_rad,omega2_rad_s,omega1_rad_s,t2_applied_Nm,t_lob_Nm']
+    lines += [','.join([f'{row[0] * dt:.9f}'] + [repr(float(v)) for v in row[1:]]) for row in samples]
+    write_text(path, '\n'.join(lines) + '\n')
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
+    from .bag.writer import prepare_bag_dir_check
     args.overwrite = True   # the canonical paper runs replace their own bags from a previous call
+    if not args.no_record:   # both bags checked before the first run starts
+        for name in PAPER_SCENARIOS:
+            prepare_bag_dir_check(Path(args.bag_dir) / name, True)
     worst = 0
     for name in PAPER_SCENARIOS:
         args.scenario, args.name = name, None
@@ -100,11 +130,15 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.analyze import analyze, metric_lines
     bag = Path(args.bag)
     out = Path(args.out) if args.out else Path('results') / (bag.stem if bag.is_file() else bag.name)
-    m, pngs = analyze(bag, out, _window(args.window))
+    window = _window(args.window)
+    with StagedDir(out, True, (bag_dir_of(bag),), '--out') as staging:
+        m, pngs = analyze(bag, staging, window)
     print(f'{bag}: {m["samples"]} samples, {m["duration_s"]:.2f} s')
+    for line in m['incomplete']:
+        print(f'  warning: {line}', file=sys.stderr)
     for line in metric_lines(m):
         print('  ' + line)
-    print(f'  wrote {out / "metrics.json"}, ' + ', '.join(str(p) for p in pngs))
+    print(f'  wrote {out / "metrics.json"}, ' + ', '.join(str(out / p.name) for p in pngs))
     return 0
 
 
@@ -112,12 +146,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .analysis.analyze import compare, compare_table
     bags = [Path(b) for b in args.bags]
     out = Path(args.out)
-    ms, pngs = compare(bags, out, _window(args.window))
-    names = [b.stem if b.is_file() else b.name for b in bags]
-    table = compare_table(names, ms)
-    (out / 'compare.md').write_text(table + '\n')
+    window = _window(args.window)
+    with StagedDir(out, True, [bag_dir_of(b) for b in bags], '--out') as staging:
+        ms, pngs = compare(bags, staging, window)
+        names = [b.stem if b.is_file() else b.name for b in bags]
+        table = compare_table(names, ms)
+        write_text(staging / 'compare.md', table + '\n')
+    for bag, m in zip(bags, ms):
+        for line in m['incomplete']:
+            print(f'warning: {bag}: {line}', file=sys.stderr)
     print(table)
-    print(f'wrote {out / "compare.json"}, {out / "compare.md"}, ' + ', '.join(str(p) for p in pngs))
+    print(f'wrote {out / "compare.json"}, {out / "compare.md"}, ' + ', '.join(str(out / p.name) for p in pngs))
     return 0
 
 
@@ -126,6 +165,9 @@ def cmd_export(args: argparse.Namespace) -> int:
     bag = Path(args.bag)
     fmt = args.format or ('parquet' if args.out and args.out.endswith('.parquet') else 'csv')
     out = Path(args.out) if args.out else Path('results') / f'{bag.stem if bag.is_file() else bag.name}.{fmt}'
+    if out.suffix in ('.csv', '.parquet') and out.suffix != f'.{fmt}':
+        raise ConfigError(f'--out {out} with --format {fmt}: the name says {out.suffix[1:]}; make them agree')
+    check_file(out, (bag_dir_of(bag),))
     print(f'wrote {export(bag, out, fmt)}')
     return 0
 
@@ -141,28 +183,18 @@ def cmd_repair(args: argparse.Namespace) -> int:
     return 0
 
 
-def _sets(items: list[str]) -> dict[str, dict]:
-    """--set node.param=value (YAML value) -> {node: {param: value}}."""
-    import yaml
-    out: dict[str, dict] = {}
-    for item in items:
-        key, sep, value = item.partition('=')
-        node, dot, name = key.partition('.')
-        if not sep or not dot or node not in ('friction_compensator', 'controller'):
-            raise ConfigError(f'--set {item!r}: expected friction_compensator.NAME=VALUE or controller.NAME=VALUE')
-        out.setdefault(node, {})[name] = yaml.safe_load(value)
-    return out
-
-
 def cmd_redrive(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .analysis.recording import read_recording
     from .redrive import redrive
     bag = Path(args.bag)
-    name = args.name or f'{bag.name}_redrive'
+    name = check_name(args.name) if args.name else check_name(f'{bag_dir_of(bag).resolve().name}_redrive', 'bag')
     out = Path(args.bag_dir) / name
-    code, messages = redrive(bag, out, Path(args.log_dir) / name, _sets(args.set), overwrite=args.overwrite)
+    sets = parse_sets(args.set)
+    run_dir = check_log_dir(Path(args.log_dir) / name)
+    check_ros_environment()
+    code, messages = redrive(bag, out, run_dir, sets, overwrite=args.overwrite)
     for m in messages:
         print(f'  error: {m}', file=sys.stderr)
     if code != 0:
@@ -180,16 +212,23 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .analysis.recording import read_recording
     from .analysis.report import PAPER_RUNS, write_report
     from .launcher import run_scenario
+    from .bag.writer import prepare_bag_dir_check
     out = Path(args.out)
     recs, wall = {}, {}
     params = Path(args.params) if args.params else default_params_file()
-    for name in PAPER_RUNS:
-        scenario = load_scenario(scenario_path(name))
+    namespace = check_namespace(args.namespace)
+    runs = {name: (load_scenario(scenario_path(name)), Path(args.bag_dir) / name) for name in PAPER_RUNS}
+    inputs = (params, *(scenario_path(n) for n in PAPER_RUNS))
+    check_dir(out, inputs + tuple(bag for _, bag in runs.values()), '--out')   # every output, before any run
+    for name, (_, bag) in runs.items():
+        prepare_bag_dir_check(bag, args.overwrite, inputs)
+        check_log_dir(Path(args.log_dir) / name)
+    check_ros_environment()
+    for name, (scenario, bag) in runs.items():
         records = resolve(params, scenario)
-        bag = Path(args.bag_dir) / name
         print(f'{name}: four processes, recording to {bag}/')
-        result = run_scenario(scenario, records, Path(args.log_dir) / name, namespace=args.namespace,
-                              bag_dir=bag, overwrite=args.overwrite)
+        result = run_scenario(scenario, records, Path(args.log_dir) / name, namespace=namespace,
+                              bag_dir=bag, overwrite=args.overwrite, inputs=inputs)
         for m in result.messages:
             print(f'  error: {m}', file=sys.stderr)
         if result.exit_code != 0:
@@ -199,8 +238,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     base = twin_config(resolve(params, load_scenario(scenario_path(PAPER_RUNS[2]))))
     print('report: monolithic runs for the stick-slip map and the printed sign over 400 s, then the '
           'surface-control study (progress below)', flush=True)
-    report = write_report(recs, out, base, wall, progress=True)
-    print(f'wrote {report} (figures beside it)')
+    with StagedDir(out, True, inputs, '--out') as staging:
+        write_report(recs, staging, base, wall, progress=True)
+    print(f'wrote {out / "report.md"} (figures beside it)')
     return 0
 
 
@@ -214,4 +254,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
     if args.runs < 1 or args.hogs < 0 or not 0 < args.duration <= 3600:
         print('drill-twin soak: --runs >= 1, --hogs >= 0 and 0 < --duration <= 3600 expected', file=sys.stderr)
         return 2
+    if args.keep:
+        check_dir(Path(args.keep), (), '--keep', overwrite=False)
+    check_ros_environment()
     return soak_main(args.runs, args.hogs, args.duration, Path(args.keep) if args.keep else None)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .core.wiring import TWIN
+from .outputs import atomic_path
 
 
 def column_name(signal: str, unit: str) -> str:
@@ -58,8 +59,9 @@ def load(bag: str | Path, arrays: bool = False) -> Any:
 
 def write_csv(data: dict[str, np.ndarray], out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(out, np.column_stack(list(data.values())), delimiter=',', header=','.join(data), comments='',
-               fmt='%.17g')
+    with atomic_path(out) as tmp:
+        np.savetxt(tmp, np.column_stack(list(data.values())), delimiter=',', header=','.join(data), comments='',
+                   fmt='%.17g')
     return out
 
 
@@ -67,7 +69,8 @@ def write_parquet(data: dict[str, np.ndarray], out: Path) -> Path:
     import pyarrow as pa
     import pyarrow.parquet as pq
     out.parent.mkdir(parents=True, exist_ok=True)
-    pq.write_table(pa.table(data), out)
+    with atomic_path(out) as tmp:
+        pq.write_table(pa.table(data), tmp)
     return out
 
 

@@ -18,12 +18,13 @@ from typing import Any, Callable, TextIO
 import numpy as np
 import yaml
 
-from .bag.writer import prepare_bag_dir_check
+from .bag.writer import bag_files
 from .core.config import Scenario, gated_records, ros_parameter_file, with_timing
 from .core.params import TimingParams
 from .core.summary import RunSummary, summarize
 from .core.wiring import TWIN
 from .monitor import Monitor, steady_span
+from .outputs import StagedDir, write_text
 from .supervisor import Supervisor
 
 
@@ -41,6 +42,11 @@ class RunResult:
     messages: list[str] = field(default_factory=list)
     arrivals: list[tuple[float, int]] = field(default_factory=list)   # (monotonic time, step) at the monitor
     stamp_delays_s: list[float] = field(default_factory=list)   # realtime: receive time - header stamp there
+
+    def raise_if_interrupted(self) -> None:
+        """KeyboardInterrupt when the run was stopped by SIGINT/SIGTERM (a caller running several stops too)."""
+        if self.exit_code == 130:
+            raise KeyboardInterrupt
 
     @property
     def real_time_factor(self) -> float:
@@ -80,12 +86,29 @@ def node_name_of(argv: list[str]) -> str | None:
 def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path, *,
                  namespace: str = 'drill', progress: TextIO | None = None, bag_dir: Path | None = None,
                  overwrite: bool = False, stop_requested: Callable[[], bool] | None = None,
-                 one_process: bool = False) -> RunResult:
+                 one_process: bool = False, inputs: tuple[Path, ...] = ()) -> RunResult:
     """Run the twin's nodes on ``records`` until the scenario's duration has been simulated; with
     ``bag_dir`` a recorder records the run there (an existing bag is refused unless ``overwrite``);
-    ``one_process`` runs the nodes composed in one process (the ``twin`` executable)."""
-    if bag_dir is not None:
-        prepare_bag_dir_check(bag_dir, overwrite)
+    ``one_process`` runs the nodes composed in one process (the ``twin`` executable). A bag that
+    replaces another is recorded beside it and takes its place only when the run succeeded."""
+    staged = StagedDir(bag_dir, overwrite, inputs, 'bag', bag_files(bag_dir), stage_new=False) \
+        if bag_dir is not None else None
+    try:
+        result = _run(scenario, records, run_dir, namespace, progress, staged, stop_requested, one_process)
+    except BaseException:
+        if staged is not None:
+            staged.abandon()
+        raise
+    if staged is not None:
+        staged.commit() if result.exit_code == 0 else staged.abandon()
+    return result
+
+
+def _run(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path, namespace: str,
+         progress: TextIO | None, staged: StagedDir | None, stop_requested: Callable[[], bool] | None,
+         one_process: bool) -> RunResult:
+    bag_dir = staged.path if staged is not None else None
+    overwrite = False   # a bag that replaces another is recorded into its own new (staged) directory
     # every output waits for the user's observers (``observers``) and the recorder; joint_states also
     # for the monitor here
     observers = records[TWIN.clock_source][TimingParams].observers + int(bag_dir is not None)
@@ -101,7 +124,7 @@ def run_scenario(scenario: Scenario, records: dict[str, dict[type, Any]], run_di
         params[f'/{namespace}/recorder'] = {'ros__parameters': {
             **asdict(timing), 'bag_dir': str(bag_dir), 'overwrite': bool(overwrite)}}
         commands.append(('recorder', node_command('recorder', params_file, namespace)))
-    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
+    write_text(params_file, yaml.safe_dump(params, sort_keys=False))
     last_step = timing.steps
     monitor = Monitor(namespace, timing.period_ns, last_step if last_step > 0 else 2**62,
                       lockstep=timing.clock_mode == 'lockstep')

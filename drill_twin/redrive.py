@@ -9,12 +9,13 @@ import yaml
 
 from .bag.reader import BagError
 from .bag.snapshot import parameter_snapshot
-from .bag.writer import prepare_bag_dir_check
+from .bag.writer import bag_files
 from .core.config import ros_parameter_file, with_timing
 from .core.params import TimingParams
 from .core.wiring import TWIN
 from .interface.topics import CLOCK, WALL_CLOCK_FROM_S, clock_topic
 from .launcher import node_command
+from .outputs import StagedDir, bag_dir_of, write_text
 from .supervisor import Supervisor
 from .wire import JointStateLayout
 
@@ -26,7 +27,7 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     the bag, changed by ``sets`` ({node: {parameter: value}}). Returns (exit code, messages)."""
     from .bag.reader import open_bag
     from .core.config import records_for
-    prepare_bag_dir_check(out_bag, overwrite)
+    staged = StagedDir(out_bag, overwrite, (bag_dir_of(bag),), 'bag', bag_files(out_bag), stage_new=False)
     recorded = open_bag(bag)
     js = recorded.find('/joint_states')
     if js is None:
@@ -49,23 +50,36 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     timing = records[nodes[0]][TimingParams]
     steps = js.count - 1
     records = with_timing(records, clock_mode='lockstep', duration_s=steps * timing.dt, observers=1)
-    timing = records[nodes[0]][TimingParams]
     sources = TWIN.published_by(TWIN.clock_source)   # what the replay feeds: every topic of the plant
     missing = [t.name for t in sources if f'{prefix}/{t.name}' not in recorded.topics]
     if missing:
         raise BagError(f"{bag}: has no {', '.join(f'{prefix}/{m}' for m in missing)} to re-drive with "
                        '(recorded before the plant published it)')
+    try:
+        code, messages = _drive(bag, staged.path, run_dir, records, sources, nodes, recorded, prefix, namespace,
+                                timeout_s)
+    except BaseException:
+        staged.abandon()
+        raise
+    staged.commit() if code == 0 else staged.abandon()
+    return code, messages
+
+
+def _drive(bag: Path, out_bag: Path, run_dir: Path, records: dict, sources: Any, nodes: tuple[str, ...],
+           recorded: Any, prefix: str, namespace: str, timeout_s: float) -> tuple[int, list[str]]:
+    """Start the re-driven devices, the recorder (into ``out_bag``) and the replay; their exit code."""
+    timing = records[nodes[0]][TimingParams]
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = run_dir / 'parameters.yaml'
     params = ros_parameter_file(records, namespace)
     clock = clock_topic(recorded.topics)   # replayed on this twin's own clock topic
     own_clock = f'/{namespace}/{CLOCK}'
     params[f'/{namespace}/recorder'] = {'ros__parameters': {
-        **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': bool(overwrite),
+        **asdict(timing), 'bag_dir': str(out_bag), 'overwrite': False,
         'complete_topics': ','.join([*(t.name for t in sources), *(t.name for n in nodes for t in TWIN.published_by(n))]
                                     + ([CLOCK] if clock else [])),
         'parameter_nodes': ','.join(nodes)}}
-    params_file.write_text(yaml.safe_dump(params, sort_keys=False))
+    write_text(params_file, yaml.safe_dump(params, sort_keys=False))
     waits = [f'/{namespace}/{t.name}:{sum(n in nodes for n in TWIN.subscribers(t)) + 1}'   # + the recorder
              for t in sources] + ([f'{own_clock}:1'] if clock else [])
     remap = ['--remap', f'{clock}:={own_clock}'] if clock not in (None, own_clock) else []

@@ -84,6 +84,7 @@ def soak(runs: int, hogs: int, duration_s: float, work_dir: Path, out: TextIO) -
             t0 = time.monotonic()
             result = run_scenario(scenario, records, work_dir / f'run{i:02d}' / 'logs', bag_dir=bag)
             wall = time.monotonic() - t0
+            result.raise_if_interrupted()   # Ctrl-C: no further runs
             messages, gaps = _checked(bag, timing)
             run = SoakRun(result.exit_code, wall, messages, gaps)
             results.append(run)

@@ -198,7 +198,7 @@ def test_compare_overlays_speeds_and_torques_and_tabulates_with_units(tmp_path):
     r = subprocess.run([str(BIN / 'drill-twin'), 'compare', str(a), str(b), '--out', str(tmp_path / 'cmp')],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    names = sorted(p.name for p in (tmp_path / 'cmp').iterdir())
+    names = sorted(p.name for p in (tmp_path / 'cmp').iterdir() if p.name != '.drill_twin-outputs')
     assert names == ['compare.json', 'compare.md', 'compare_bit_speed.png', 'compare_table_speed.png',
                      'compare_table_torque.png', 'compare_torque_on_bit.png', 'compare_twist.png']
     header = (tmp_path / 'cmp' / 'compare.md').read_text().splitlines()[0]

@@ -117,13 +117,13 @@ def test_study_command_writes_table_and_maps(tmp_path):
     assert r.returncode == 0, r.stderr
     assert '16 cells in' in r.stdout and 'lqr          observer  stick-slip free in' in r.stdout
     assert '16/16 cells' in r.stderr    # the progress bar reached the end
-    names = sorted(p.name for p in (tmp_path / 'out').iterdir())
+    names = sorted(p.name for p in (tmp_path / 'out').iterdir() if p.name != '.drill_twin-outputs')
     assert names == ['cells.csv', 'cells.parquet', 'heatmap_severity_observer_model1_noiseoff.png',
                      'heatmap_severity_observer_model1_noiseon.png']
 
 
 @pytest.mark.parametrize('args, words', [
-    (['--scheduler', 'notanaddress'], '--scheduler notanaddress: ValueError'),
+    (['--scheduler', 'notanaddress'], '--scheduler notanaddress: not a scheduler address'),
     (['--workers', '0'], '0 is not a positive number of processes'),
 ])
 def test_the_cli_refuses_bad_options_in_one_line(tmp_path, args, words):

@@ -9,7 +9,9 @@ from typing import Sequence
 import numpy as np
 
 from ..core.config import ConfigError
+from ..outputs import write_text
 from .fmt import num, pct, span
+from .gaps import incomplete_lines
 from .metrics import run_metrics
 from .phase_plots import plot_phase
 from .plots import caption, plot_run, plot_signal
@@ -97,8 +99,9 @@ def metric_lines(m: dict) -> list[str]:
 def analyze(bag: Path, out_dir: Path, window=None) -> tuple[dict, list[Path]]:
     rec = read_recording(bag)
     m = metrics_of(rec, window)
+    m['incomplete'] = incomplete_lines(rec, Path(bag))
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / 'metrics.json').write_text(json.dumps(_clean(m), indent=2) + '\n')
+    write_text(out_dir / 'metrics.json', json.dumps(_clean(m), indent=2) + '\n')
     snapshot = _snapshot(bag)
     plant = next((v for k, v in snapshot.items() if k.endswith('/plant')), None) if snapshot else None
     window, about = tuple(m['window_s']), caption(snapshot)
@@ -118,9 +121,9 @@ def _snapshot(bag: Path) -> dict | None:
 
 def compare(bags: Sequence[Path], out_dir: Path, window=None) -> tuple[list[dict], list[Path]]:
     recs = [read_recording(b) for b in bags]
-    ms = [metrics_of(r, window) for r in recs]
+    ms = [{**metrics_of(r, window), 'incomplete': incomplete_lines(r, Path(b))} for r, b in zip(recs, bags)]
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / 'compare.json').write_text(json.dumps(_clean(ms), indent=2) + '\n')
+    write_text(out_dir / 'compare.json', json.dumps(_clean(ms), indent=2) + '\n')
     pngs = [plot_signal(recs, 'omega1', out_dir / 'compare_bit_speed.png', 'Bit speed Ω1', 'Ω1 [rad/s]'),
             plot_signal(recs, 'omega2', out_dir / 'compare_table_speed.png', 'Table speed Ω2', 'Ω2 [rad/s]'),
             plot_signal(recs, 't2_applied', out_dir / 'compare_table_torque.png', 'Table torque T2', 'T2 [N m]',

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..core.friction import t_lob
 from ..core.twin import TwinConfig, run_monolithic
+from ..outputs import write_text
 from . import studies as S
 from .analyze import compare_table, metrics_of, settling_text
 from .fmt import num, par, pct, span
@@ -215,5 +216,5 @@ def write_report(recs: dict[str, Recording], out_dir: Path, base: TwinConfig, wa
     from .report_beyond import section
     lines += section(out_dir, progress)
     report = out_dir / 'report.md'
-    report.write_text('\n'.join(lines))
+    write_text(report, '\n'.join(lines))
     return report

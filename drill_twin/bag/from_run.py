@@ -13,7 +13,8 @@ from ..core.wiring import TWIN
 from ..interface import qos
 from ..interface.topics import CLOCK, CLOCK_TYPE, JOINT_STATE, layout
 from ..wire import encode_clock
-from .writer import PARAMETERS_KEY, BagContents, BagWriter
+from ..outputs import StagedDir
+from .writer import PARAMETERS_KEY, BagContents, BagWriter, bag_files
 
 SOURCE_KEY = 'drill_twin.source'
 
@@ -21,8 +22,14 @@ SOURCE_KEY = 'drill_twin.source'
 def write_run_bag(run: Any, records: dict[str, dict[type, Any]], bag_dir: Path, period_ns: int,
                   namespace: str = 'drill', overwrite: bool = False) -> BagContents:
     """Every stepped topic of the wiring and the clock, one message per step of ``run`` (a Trajectory),
-    stamped and logged at k * ``period_ns``; the nodes' parameters as the recorder writes them."""
-    writer = BagWriter(bag_dir, overwrite=overwrite)
+    stamped and logged at k * ``period_ns``; the nodes' parameters as the recorder writes them. The bag
+    is written beside ``bag_dir`` and moved there when complete (an old bag stays until then)."""
+    with StagedDir(bag_dir, overwrite, (), 'bag', bag_files(bag_dir)) as path:
+        return _write(run, records, BagWriter(path, overwrite=True), namespace, period_ns)
+
+
+def _write(run: Any, records: dict[str, dict[type, Any]], writer: BagWriter, namespace: str,
+           period_ns: int) -> BagContents:
     profiles = [qos.twin(lockstep=True).rosbag2()]
     channels = [(writer.add_topic(f'/{namespace}/{t.name}', JOINT_STATE, profiles), layout(t),
                  [getattr(run, s) for s in t.signals]) for t in TWIN.topics]

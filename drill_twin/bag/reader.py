@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
-import yaml
+from ..core.yaml_io import YamlError, load_yaml
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
@@ -101,6 +101,8 @@ def open_bag(path: str | Path, known_types: tuple[str, ...] | None = KNOWN_TYPES
         raise BagError(f'{path}: no such file or directory')
     if path.is_dir():
         meta = path / 'metadata.yaml'
+        if meta.exists() and not meta.is_file():
+            raise BagError(f'{meta}: not a regular file')
         mcaps = sorted(path.glob('*.mcap'))
         if not meta.exists():
             if mcaps:
@@ -109,6 +111,7 @@ def open_bag(path: str | Path, known_types: tuple[str, ...] | None = KNOWN_TYPES
             raise BagError(f'{path}: not a bag (no metadata.yaml and no .mcap file)')
         files = _files_from_metadata(meta)
     elif path.suffix == '.mcap' or path.is_file():
+        _regular_file(path)
         files = [path]
     else:
         raise BagError(f'{path}: not a bag')
@@ -124,19 +127,30 @@ def open_bag(path: str | Path, known_types: tuple[str, ...] | None = KNOWN_TYPES
     return Bag(path, files, topics)
 
 
+def _regular_file(f: Path) -> None:
+    """Refuse a bag file that is a directory, FIFO, device or socket (reading a FIFO would wait for ever)."""
+    if not f.is_file():
+        raise BagError(f'{f}: not a regular file (a directory, FIFO, device or socket), not an MCAP file')
+
+
 def _files_from_metadata(meta: Path) -> list[Path]:
     try:
-        info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
+        info = load_yaml(meta.read_text())['rosbag2_bagfile_information']
         if info.get('storage_identifier') != 'mcap':
             raise BagError(f"{meta}: storage {info.get('storage_identifier')!r} is not mcap")
         files = [meta.parent / Path(p).name for p in info['relative_file_paths']]
     except BagError:
         raise
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+    except (OSError, UnicodeDecodeError, YamlError, KeyError, TypeError, AttributeError) as exc:
         raise BagError(f'{meta}: not a rosbag2 metadata file ({_why(exc)})') from None
     missing = [str(f) for f in files if not f.exists()]
     if missing:
         raise BagError(f"{meta}: lists missing file(s) {', '.join(missing)}")
+    twice = sorted({f.name for f in files if files.count(f) > 1})
+    if twice:
+        raise BagError(f"{meta}: lists {', '.join(twice)} more than once")
+    for f in files:
+        _regular_file(f)
     if not files:
         raise BagError(f'{meta}: lists no files')
     return files

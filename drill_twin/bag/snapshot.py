@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import yaml
+from ..core.yaml_io import YamlError, load_yaml
 
 from .reader import BagError
 
@@ -15,10 +15,10 @@ def parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
     raises BagError when the bag has none."""
     meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
     try:
-        info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
+        info = load_yaml(meta.read_text())['rosbag2_bagfile_information']
         text = (info.get('custom_data') or {}).get('drill_twin.parameters', '')
-        snapshot = {n: v.get('ros__parameters', {}) for n, v in (yaml.safe_load(text) or {}).items()}
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+        snapshot = {n: v.get('ros__parameters', {}) for n, v in (load_yaml(text) or {}).items()}
+    except (OSError, UnicodeDecodeError, YamlError, KeyError, TypeError, AttributeError) as exc:
         raise BagError(f'{meta}: no readable parameter snapshot ({type(exc).__name__})') from None
     if not snapshot:   # re-driving with default parameters would silently answer another question
         raise BagError(f"{meta}: no parameter snapshot (custom_data 'drill_twin.parameters'); a bag recorded by "

@@ -9,9 +9,10 @@ chunks, each with its index; about 2 % more file at 100 Hz).
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import time
 
@@ -19,6 +20,7 @@ import yaml
 from mcap.writer import CompressionType, Writer
 
 from .. import __version__
+from ..outputs import OutputExistsError, check_dir, claim_dir, remove_ours, write_text
 from .schema import message_definition
 
 CHUNK_SIZE = 768 * 1024
@@ -28,8 +30,7 @@ PARAMETERS_KEY = 'drill_twin.parameters'   # custom_data / MCAP metadata: the no
 MISSING_KEY = 'drill_twin.missing_steps'   # custom_data: YAML {topic: its steps not in the bag}
 
 
-class BagExistsError(FileExistsError):
-    """The bag directory exists already and overwriting was not asked for."""
+BagExistsError = OutputExistsError   # the bag directory exists already and overwriting was not asked for
 
 
 def qos_yaml(profiles: list[dict[str, Any]]) -> str:
@@ -96,23 +97,25 @@ class BagContents:
         return yaml.safe_dump(self.metadata(), sort_keys=False)
 
 
-def prepare_bag_dir_check(bag_dir: Path, overwrite: bool) -> None:
-    """Raise BagExistsError if ``bag_dir`` holds something and ``overwrite`` is not set."""
-    bag_dir = Path(bag_dir)
-    if bag_dir.exists() and (not bag_dir.is_dir() or any(bag_dir.iterdir())) and not overwrite:
-        raise BagExistsError(f'{bag_dir}: a bag exists there already (overwrite it with overwrite:=true '
-                             'or --overwrite, or choose another name)')
+def bag_files(bag_dir: Path) -> tuple[str, ...]:
+    """Every file the project may write into the bag directory ``bag_dir`` (its manifest lists them)."""
+    mcap = f'{Path(os.path.abspath(bag_dir)).name}_0.mcap'
+    return ('metadata.yaml', mcap, f'{mcap}.tmp', f'{mcap}.orig', 'metadata.yaml.orig')
+
+
+def prepare_bag_dir_check(bag_dir: Path, overwrite: bool, inputs: Iterable[Path] = ()) -> Path:
+    """Raise BagExistsError if ``bag_dir`` holds something and ``overwrite`` is not set, OutputError if it
+    is no directory the project created (or an input); returns the checked path."""
+    return check_dir(Path(bag_dir), inputs, 'bag', overwrite, bag_files(bag_dir))
 
 
 def prepare_bag_dir(bag_dir: Path, overwrite: bool) -> Path:
-    """Create ``bag_dir`` (refusing an existing non-empty one unless ``overwrite``); returns the .mcap path."""
-    bag_dir = Path(bag_dir)
-    prepare_bag_dir_check(bag_dir, overwrite)
+    """Create ``bag_dir`` (refusing an existing non-empty one unless ``overwrite``; then only the project's
+    files in it are removed); returns the .mcap path."""
+    bag_dir = Path(os.path.abspath(prepare_bag_dir_check(Path(bag_dir), overwrite)))
     if bag_dir.exists():
-        for p in bag_dir.iterdir():
-            if p.suffix in ('.mcap', '.yaml') or p.name.endswith('.mcap.orig'):
-                p.unlink()
-    bag_dir.mkdir(parents=True, exist_ok=True)
+        remove_ours(bag_dir)
+    claim_dir(bag_dir, bag_files(bag_dir))
     return bag_dir / f'{bag_dir.name}_0.mcap'
 
 
@@ -176,6 +179,6 @@ class BagWriter:
         self._mcap.add_metadata('rosbag2', {'serialized_metadata': contents.serialized_metadata()})
         self._mcap.finish()
         self._stream.close()
-        (self.bag_dir / 'metadata.yaml').write_text(contents.metadata_yaml())
+        write_text(self.bag_dir / 'metadata.yaml', contents.metadata_yaml())
         self.closed = True
         return contents

@@ -18,18 +18,18 @@ Both are checked completely (unknown keys, types, ranges) before anything starts
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
 
 from .params import (CompensatorParams, ControllerParams, DriveParams, DrillstringParams, FrictionParams,
                      InitialState, NoiseParams, ObserverParams, ParameterError, SetpointParams, StartGateParams,
                      TimingParams, from_mapping)
+from .spec import finite_number
 from .twin import TwinConfig
+from .yaml_io import YamlError, load_yaml
 from .wiring import TWIN
 
 # per node: its parameter records, from the wiring's devices (the clock source also holds the start gate)
@@ -56,9 +56,9 @@ def _load_yaml(path: Path) -> Any:
     except UnicodeDecodeError:
         raise ConfigError(f'{path}: not a text file (expected YAML)') from None
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
+        return load_yaml(text)
+    except YamlError as exc:
+        raise ConfigError(f'{path}: not valid YAML ({exc})') from None
 
 
 def node_parameters(path: Path, node: str) -> dict[str, Any]:
@@ -124,9 +124,8 @@ def load_scenario(path: Path) -> Scenario:
     if 'duration_s' not in s:
         raise ConfigError(f'{where}duration_s is missing (simulated seconds, > 0)')
     duration = s['duration_s']
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
-            or not 0 < duration <= 1e7:
-        raise ConfigError(f'{where}duration_s={duration!r} must be a number in (0, 1e7] [s]')
+    if not finite_number(duration) or not 0 < duration <= 1e7:
+        raise ConfigError(f'{where}duration_s={str(duration)[:40]} must be a number in (0, 1e7] [s]')
     common = {'duration_s': float(duration)}
     for key in ('clock_mode', 'rate_hz', 'step_timeout_s', 'startup_timeout_s'):
         if key in s:

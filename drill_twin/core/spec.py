@@ -35,6 +35,16 @@ class Spec:
         return f"{'(' if self.min_exclusive else '['}{lo}, {hi}]"
 
 
+def finite_number(value: Any) -> bool:
+    """A number (not a boolean) that is finite as a float: an int too large for a float is not."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def param(default: Any, unit: str, description: str, source: str, **kw: Any) -> Any:
     """A record field with its default and :class:`Spec`."""
     return field(default=default, metadata={'spec': Spec(unit, description, source, **kw)})
@@ -64,20 +74,27 @@ def validate_value(cls: type, name: str, value: Any) -> Any:
             raise ParameterError(f'{name}={value!r} is not allowed (expected {spec.allowed()})')
         return value
     if isinstance(default, tuple):
-        try:
-            seq = tuple(float(v) for v in value)
-        except (TypeError, ValueError):
-            raise ParameterError(f'{name}={value!r} is not a list of numbers') from None
+        if not isinstance(value, (list, tuple)) or not all(finite_number(v) for v in value):
+            raise ParameterError(f'{name}={_short(value)} is not a list of finite numbers (a string is no list)')
+        seq = tuple(float(v) for v in value)
         for v in seq:
             _check_number(name, v, spec)
         return seq
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f'{name}={value!r} is not a number (expected {spec.allowed()} {spec.unit})')
+        hint = ' (a quoted number is a string)' if isinstance(value, str) else ''
+        raise ParameterError(f'{name}={value!r} is not a number{hint} (expected {spec.allowed()} {spec.unit})')
+    if not finite_number(value):
+        raise ParameterError(f'{name}={_short(value)} is out of range (expected {spec.allowed()} {spec.unit})'.rstrip())
     number = float(value) if isinstance(default, float) else value
     if isinstance(default, int) and not isinstance(value, int):
         raise ParameterError(f'{name}={value!r} is not an integer (expected {spec.allowed()})')
     _check_number(name, number, spec)
     return number
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f'{text[:20]}...({len(text)} characters)'
 
 
 def _check_number(name: str, v: float, spec: Spec) -> None:

@@ -18,8 +18,8 @@ import yaml
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 
-from ..bag.writer import MISSING_KEY, PARAMETERS_KEY, BagExistsError, BagWriter
-from ..core.config import NODES
+from ..bag.writer import MISSING_KEY, PARAMETERS_KEY, BagWriter
+from ..core.config import NODES, ConfigError
 from ..core.wiring import TWIN
 from ..core.params import ParameterError, TimingParams, param
 from ..interface.topics import CLOCK, CLOCK_TYPE, recorded_topics
@@ -236,7 +236,7 @@ def _value(v: Any) -> Any:
 def _record(rt: Runtime) -> int:
     try:
         node = rt.adopt(RecorderNode())
-    except BagExistsError as exc:
+    except ConfigError as exc:   # the bag directory exists, or is not one drill_twin created
         raise NodeExit(EXIT_BAD_PARAMETER, str(exc)) from None
     try:
         last_poll = 0.0

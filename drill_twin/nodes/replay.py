@@ -16,13 +16,14 @@
 from __future__ import annotations
 
 import argparse
+import re
 import importlib
 import sys
 import time
 from typing import Any, Sequence
 
 import rclpy
-import yaml
+from ..core.yaml_io import YamlError, load_yaml
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
@@ -53,12 +54,16 @@ def recorded_qos(qos_yaml: str, count: int) -> QoSProfile:
     """The recorded profile, with a history that holds all ``count`` messages of the topic: reliable
     delivery then paces --fast replays, with no acknowledgement round trips."""
     try:
-        entry = (yaml.safe_load(qos_yaml) or [None])[0]
-    except (yaml.YAMLError, TypeError, KeyError, IndexError):
+        entry = (load_yaml(qos_yaml) or [None])[0]
+    except (YamlError, TypeError, KeyError, IndexError):
         entry = None
     recorded = Qos.from_rosbag2(entry)
     return qos.profile(Qos('keep_last', 0, recorded.reliability, recorded.durability),
                        depth=max(recorded.depth, count, 1))
+
+
+MIN_RATE, MAX_RATE = 1e-3, 1e6   # --rate: a 60 s run replays in at most 17 h, at least 60 us
+TOPIC_NAME = re.compile(r'/?[A-Za-z_~{][A-Za-z0-9_{}]*(/[A-Za-z_][A-Za-z0-9_]*)*')
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
@@ -79,11 +84,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                    help='before publishing, wait (30 s at most) until TOPIC has N subscribers (default 1)')
     p.add_argument('--redrive', action='store_true', help='feed joint_states into a live compensator and controller')
     args = p.parse_args(list(argv))
-    if not args.rate > 0:
-        p.error(f'--rate {args.rate!r}: expected a number > 0')
+    if not MIN_RATE <= args.rate <= MAX_RATE:
+        p.error(f'--rate {args.rate!r}: expected a number in [{MIN_RATE:g}, {MAX_RATE:g}] (--fast: no pacing)')
     for r in args.remap:
-        if ':=' not in r:
-            p.error(f'--remap {r!r}: expected FROM:=TO')
+        src, sep, dst = r.partition(':=')
+        if not sep or not TOPIC_NAME.fullmatch(src) or not TOPIC_NAME.fullmatch(dst):
+            p.error(f'--remap {r!r}: expected FROM:=TO, both topic names such as /drill/joint_states')
     waits = {}
     for w in args.wait_for:
         topic, _, n = w.partition(':')

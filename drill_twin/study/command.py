@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from collections import Counter
@@ -11,7 +10,9 @@ from typing import Any
 
 from ..core.config import ConfigError
 from .output import heat_maps, write_csv, write_parquet
-from .runner import Bar, run_dask, run_local
+from ..outputs import StagedDir
+from ..preflight import check_workers
+from .runner import Bar, StudyInterrupted, check_scheduler, run_dask, run_local
 from .spec import StudySpec, load
 
 
@@ -43,26 +44,39 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
 def cmd_study(args: argparse.Namespace) -> int:
     spec = load(Path(args.spec))
     out = Path(args.out or f'results/studies/{spec.name}')
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f'--out {out}: exists and is not a directory')
-    out.mkdir(parents=True, exist_ok=True)
-    workers = args.workers or os.cpu_count() or 1
+    partial_out = out.with_name(f'{out.name}.partial')   # where the finished cells of an interrupted study go
+    inputs = (Path(args.spec),)
+    staged, partial = StagedDir(out, True, inputs, '--out'), StagedDir(partial_out, True, inputs, '--out')
+    workers = check_workers(args.workers)
+    if args.scheduler is not None:
+        try:
+            check_scheduler(args.scheduler)
+        except ValueError as exc:
+            raise ConfigError(f'--scheduler {exc}') from None
     where = f'the Dask cluster at {args.scheduler}' if args.scheduler else f'{workers} local process(es)'
     print(f'{spec.name}: {spec.size} cells of {spec.duration_s:g} s on {where}', file=sys.stderr)
     start = time.monotonic()
     try:
         rows = run_study(spec, args.scheduler, workers, progress=not args.quiet)
+    except StudyInterrupted as exc:   # the finished cells, in a directory of their own named partial
+        with partial as d:
+            write_csv(exc.rows, d / 'cells.csv')
+            write_parquet(exc.rows, d / 'cells.parquet')
+        print(f'\ninterrupted: {len(exc.rows)} of {spec.size} cells finished, written to {partial_out}/ '
+              f'({out}/ is unchanged)', file=sys.stderr)
+        return 130
     except (OSError, TimeoutError, ValueError) as exc:   # a scheduler that cannot be reached or parsed
         if not args.scheduler:
             raise
         raise ConfigError(f'--scheduler {args.scheduler}: {type(exc).__name__}: {exc}') from None
     elapsed = time.monotonic() - start
-    written = [write_csv(rows, out / 'cells.csv'), write_parquet(rows, out / 'cells.parquet')]
-    if not args.no_plots:
-        written += heat_maps(rows, out)
+    with staged as d:
+        written = [write_csv(rows, d / 'cells.csv'), write_parquet(rows, d / 'cells.parquet')]
+        if not args.no_plots:
+            written += heat_maps(rows, d)
     print(f'{len(rows)} cells in {elapsed:.1f} s', *summary(rows), sep='\n')
     for p in written:
-        print(f'  wrote {p}')
+        print(f'  wrote {out / p.name}')
     return 1 if any(r['error'] for r in rows) else 0
 
 
@@ -80,7 +94,7 @@ def add_parser(sub: Any) -> None:
                                    'studies/surface_control.yaml --scheduler tcp://10.0.0.5:8786')
     s.add_argument('spec', help='study spec (YAML): see studies/*.yaml')
     s.add_argument('--out', help='output directory (default: results/studies/<name>)')
-    s.add_argument('--workers', type=_positive, help='local processes (default: one per core)')
+    s.add_argument('--workers', type=_positive, help='local processes (default: one per core; at most 4 per core)')
     s.add_argument('--scheduler', help='address of a Dask scheduler, e.g. tcp://host:8786 (default: local cores)')
     s.add_argument('--no-plots', action='store_true', help='table only, no heat maps')
     s.add_argument('--quiet', action='store_true', help='no progress bar')

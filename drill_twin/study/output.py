@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..outputs import atomic_path
 from .cells import AXES, METRICS
 
 COLUMNS = ('cell', *AXES, *METRICS, 'error')
@@ -16,7 +17,7 @@ COLUMNS = ('cell', *AXES, *METRICS, 'error')
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
     """CSV: 'nan' where a metric is undefined (settling_time_s nan = not settled)."""
-    with open(path, 'w', newline='') as f:
+    with atomic_path(path) as tmp, open(tmp, 'w', newline='') as f:
         w = csv.writer(f)
         w.writerow(COLUMNS)
         for r in rows:
@@ -28,7 +29,8 @@ def write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
 def write_parquet(rows: list[dict[str, Any]], path: Path) -> Path:
     import pyarrow as pa
     import pyarrow.parquet as pq
-    pq.write_table(pa.table({c: [r[c] for r in rows] for c in COLUMNS}), path)
+    with atomic_path(path) as tmp:
+        pq.write_table(pa.table({c: [r[c] for r in rows] for c in COLUMNS}), tmp)
     return path
 
 
@@ -68,8 +70,11 @@ def heat_maps(rows: list[dict[str, Any]], out: Path, metric: str = 'severity') -
         fig.suptitle(f"{metric}, last 50 s — compensator {comp}, friction model ×{fm:g}, noise {'on' if noise else 'off'}",
                      fontsize=9)
         path = out / f"heatmap_{metric}_{comp}_model{fm:g}_noise{'on' if noise else 'off'}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            with atomic_path(path) as tmp:
+                fig.savefig(tmp, dpi=110)
+        finally:
+            plt.close(fig)
         paths.append(path)
     return paths
 

@@ -14,6 +14,9 @@ any cell runs. Example::
       sigma_omega2: 0.05             # [rad/s] when noise is on
       sigma_t2: 50.0                 # [N m] when noise is on
       controller_params: {lqr: {lqr_q_omega1: 1.0}}   # per mode, any controller parameter
+
+A study has at most ``MAX_CELLS`` (100 000) cells; the count is the product of the axes' lengths, computed
+from the spec before any axis is built.
 """
 from __future__ import annotations
 
@@ -26,11 +29,13 @@ from typing import Any
 import numpy as np
 
 from ..core.config import NAME, ConfigError, _load_yaml
+from ..core.spec import finite_number
 from ..core.params import COMPENSATOR_MODES, CONTROLLER_MODES, ControllerParams, ParameterError, from_mapping
 
 KEYS = {'name', 'description', 'duration_s', 'rate_hz', 'omega_ref', 't_d_scale', 'controller', 'compensator',
         'friction_model_scale', 'noise', 'sigma_omega2', 'sigma_t2', 'noise_seed', 'controller_params'}
-MAX_CELLS = 10_000_000
+MAX_CELLS = 100_000           # cells of one study (computed from the axes before the grid is built)
+GRID_AXES = ('omega_ref', 't_d_scale', 'controller', 'compensator', 'friction_model_scale', 'noise')
 MAX_STEPS = 2_000_000          # steps per cell (about 0.5 GB of trajectory)
 MIN_DURATION_S = 60.0          # [s] the metrics read the last 50 s and the estimates after 10 s
 # every controller of a study gets the same limits unless its controller_params say otherwise (issue 7)
@@ -89,8 +94,8 @@ def _numbers(where: str, key: str, value: Any, lo: float, hi: float, lo_open: bo
         start, stop, step = (_numbers(where, f'{key}.{k}', [value[k]], -1e9, 1e9)[0] for k in ('start', 'stop', 'step'))
         if step <= 0 or stop < start:
             raise SpecError(f'{where}{key}: expected step > 0 and stop >= start (got {value})')
-        if (stop - start) / step + 1 > MAX_CELLS:
-            raise SpecError(f'{where}{key}: {int((stop - start) / step) + 1} values, more than {MAX_CELLS} cells')
+        if not (stop - start) / step + 1 <= MAX_CELLS:
+            raise SpecError(f'{where}{key}: {(stop - start) / step + 1:.3g} values, more than {MAX_CELLS} cells')
         value = np.round(np.arange(start, stop + step * 1e-9, step), 12).tolist()
     if not isinstance(value, (list, tuple)):
         value = [value]
@@ -98,14 +103,26 @@ def _numbers(where: str, key: str, value: Any, lo: float, hi: float, lo_open: bo
         raise SpecError(f'{where}{key}: empty (the grid would have no cells)')
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise SpecError(f'{where}{key}: {v!r} is not a finite number')
+        if not finite_number(v):
+            raise SpecError(f'{where}{key}: {str(v)[:40]!r} is not a finite number')
         if v < lo or v > hi or (lo_open and v == lo):
             raise SpecError(f"{where}{key}: {v!r} outside {'(' if lo_open else '['}{lo}, {hi}]")
         out.append(float(v))
     if len(set(out)) != len(out):
         raise SpecError(f'{where}{key}: {sorted({v for v in out if out.count(v) > 1})} given more than once')
     return tuple(out)
+
+
+def _axis_length(value: Any) -> float:
+    """How many values the axis ``value`` will have (a range's count from start, stop, step), unbuilt."""
+    if isinstance(value, dict):
+        try:
+            start, stop, step = (float(value[k]) for k in ('start', 'stop', 'step'))
+            count = (stop - start) / step + 1 if step > 0 and stop >= start else 1.0
+        except (KeyError, TypeError, ValueError, OverflowError, ZeroDivisionError):
+            return 1.0   # _numbers names what is wrong with it
+        return count if math.isfinite(count) else math.inf
+    return float(len(value)) if isinstance(value, (list, tuple)) else 1.0
 
 
 def _choices(where: str, key: str, value: Any, allowed: tuple) -> tuple:
@@ -132,6 +149,9 @@ def parse(data: Any, where: str = '') -> StudySpec:
     name = s.get('name', 'study')
     if not isinstance(name, str) or not NAME.fullmatch(name) or set(name) == {'.'}:
         raise SpecError(f'{where}name={name!r} must be a file name: letters, digits, _ . -')
+    cells = math.prod(_axis_length(s[k]) for k in GRID_AXES if k in s)
+    if not cells <= MAX_CELLS:
+        raise SpecError(f'{where}{cells:.3g} cells (the product of the axes\' lengths): more than {MAX_CELLS}')
     kw: dict[str, Any] = {'name': name, 'description': str(s.get('description', ''))}
     kw['duration_s'] = _numbers(where, 'duration_s', s.get('duration_s', 150.0), MIN_DURATION_S, 1e6)[0]
     kw['rate_hz'] = _numbers(where, 'rate_hz', s.get('rate_hz', 100.0), 1.0, 10000.0)[0]
@@ -171,10 +191,7 @@ def parse(data: Any, where: str = '') -> StudySpec:
         except ParameterError as exc:
             raise SpecError(f'{where}controller_params.{mode}: {exc}') from None
     kw['controller_params'] = {m: dict(v) for m, v in overrides.items()}
-    spec = StudySpec(**kw)
-    if spec.size > MAX_CELLS:
-        raise SpecError(f'{where}{spec.size} cells: more than {MAX_CELLS}')
-    return spec
+    return StudySpec(**kw)
 
 
 def load(path: Path) -> StudySpec:
