@@ -126,11 +126,9 @@ def check_file(target: Path, inputs: Iterable[Path] = (), what: str = '--out', d
     return target
 
 
-def check_dir(target: Path, inputs: Iterable[Path] = (), what: str = '--out', overwrite: bool = True,
-              files: Iterable[str] = ()) -> Path:
+def check_dir(target: Path, inputs: Iterable[Path] = (), what: str = '--out', overwrite: bool = True) -> Path:
     """An output directory: missing, empty, or one the project created (a manifest) holding nothing else
-    than what it wrote. Without ``overwrite`` an existing non-empty one is refused; ``files`` are the names
-    the command will write there (each must be new or the project's). Returns the path."""
+    than what it wrote. Without ``overwrite`` an existing non-empty one is refused. Returns the path."""
     target = Path(target)
     _clashes(target, inputs, what)
     if target.exists() or target.is_symlink():
@@ -146,10 +144,10 @@ def check_dir(target: Path, inputs: Iterable[Path] = (), what: str = '--out', ov
             if ours is None:
                 raise OutputError(f'{what} {target}: an existing directory drill_twin did not create (no '
                                   f'{MANIFEST} in it), so it is not replaced; choose a new or empty directory')
-            foreign = sorted(n for n in set(files) & present if n not in ours)
-            if foreign:
-                raise OutputError(f"{what} {target}: holds {', '.join(foreign)}, not written by drill_twin; "
-                                  'move it away first')
+            foreign = sorted(present - ours)
+            if foreign:   # the directory is replaced whole: nothing of the user's may be in it
+                shown = ', '.join(foreign[:3]) + (f' and {len(foreign) - 3} more' if len(foreign) > 3 else '')
+                raise OutputError(f'{what} {target}: holds {shown}, not written by drill_twin; move it away first')
         if not os.access(target, os.W_OK | os.X_OK):
             raise OutputError(f'{what} {target}: is not writable')
     else:
@@ -237,7 +235,7 @@ class StagedDir:
 
     def __init__(self, target: Path, overwrite: bool, inputs: Iterable[Path] = (), what: str = '--out',
                  files: Iterable[str] = (), stage_new: bool = True) -> None:
-        self.target = Path(os.path.abspath(check_dir(Path(target), inputs, what, overwrite, files)))
+        self.target = Path(os.path.abspath(check_dir(Path(target), inputs, what, overwrite)))
         self.files = tuple(files)
         existing = self.target.is_dir() and any(p.name != MANIFEST for p in self.target.iterdir())
         if existing or stage_new:
@@ -250,6 +248,7 @@ class StagedDir:
 
     def create(self) -> Path:
         """Make the directory to write in (with its manifest) and return it."""
+        self.made = [p for p in self.target.parents if not p.exists()]   # removed again if abandoned
         claim_dir(self.path, self.files)
         return self.path
 
@@ -276,6 +275,11 @@ class StagedDir:
         """Drop a staged directory (the old one stays as it was); a directory written in place stays."""
         if self.staging is not None and not self.done:
             shutil.rmtree(self.staging, ignore_errors=True)
+            for parent in getattr(self, 'made', ()):   # innermost first
+                try:
+                    parent.rmdir()
+                except OSError:
+                    break
         self.done = True
 
     def __enter__(self) -> Path:

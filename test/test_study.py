@@ -43,7 +43,7 @@ def _spec(**changes):
     ({'controller': ['lqr', 'lqr']}, 'more than once'),
     ({'duration_s': 30.0}, 'duration_s: 30.0 outside [60.0'),
     ({'duration_s': 1e6, 'rate_hz': 1000.0}, 'steps a cell, more than'),
-    ({'omega_ref': {'start': 0.5, 'stop': 100.0, 'step': 1e-8}}, 'more than 10000000 cells'),
+    ({'omega_ref': {'start': 0.5, 'stop': 100.0, 'step': 1e-8}}, 'more than 100000'),
 ])
 def test_bad_specs_are_refused_with_the_key_and_what_was_expected(changes, words):
     with pytest.raises(SpecError) as exc:
@@ -141,4 +141,4 @@ def test_the_cli_refuses_an_out_that_is_a_file(tmp_path):
     (tmp_path / 'out').write_text('')
     r = subprocess.run([str(BIN / 'drill-twin'), 'study', str(spec), '--out', str(tmp_path / 'out')],
                        capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2 and r.stderr.strip().endswith('exists and is not a directory'), r.stderr
+    assert r.returncode == 2 and r.stderr.strip().endswith('is a file, not a directory'), r.stderr
