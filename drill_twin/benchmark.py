@@ -57,8 +57,8 @@ def bench_one_process() -> tuple[float, float]:
     from .core.config import ros_parameter_file
     with tempfile.TemporaryDirectory() as d:
         params = Path(d) / 'p.yaml'
-        import yaml
-        params.write_text(yaml.safe_dump(ros_parameter_file(with_timing(records, duration_s=scenario.duration_s))))
+        from .core.yaml_io import dump_yaml
+        params.write_text(dump_yaml(ros_parameter_file(with_timing(records, duration_s=scenario.duration_s))))
         env = dict(os.environ, ROS_DOMAIN_ID=str(_free_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         twin = Path(sys.executable).with_name('twin')
         t0 = time.perf_counter()

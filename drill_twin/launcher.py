@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Callable, TextIO
 
 import numpy as np
-import yaml
+from .core.yaml_io import dump_yaml
 
 from .bag.writer import bag_files
 from .core.config import Scenario, gated_records, ros_parameter_file, with_timing
@@ -124,7 +124,7 @@ def _run(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path,
         params[f'/{namespace}/recorder'] = {'ros__parameters': {
             **asdict(timing), 'bag_dir': str(bag_dir), 'overwrite': bool(overwrite)}}
         commands.append(('recorder', node_command('recorder', params_file, namespace)))
-    write_text(params_file, yaml.safe_dump(params, sort_keys=False))
+    write_text(params_file, dump_yaml(params, sort_keys=False))
     last_step = timing.steps
     monitor = Monitor(namespace, timing.period_ns, last_step if last_step > 0 else 2**62,
                       lockstep=timing.clock_mode == 'lockstep')

@@ -5,7 +5,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-import yaml
+from .core.yaml_io import dump_yaml
 
 from .bag.reader import BagError
 from .bag.snapshot import parameter_snapshot
@@ -79,7 +79,7 @@ def _drive(bag: Path, out_bag: Path, run_dir: Path, records: dict, sources: Any,
         'complete_topics': ','.join([*(t.name for t in sources), *(t.name for n in nodes for t in TWIN.published_by(n))]
                                     + ([CLOCK] if clock else [])),
         'parameter_nodes': ','.join(nodes)}}
-    write_text(params_file, yaml.safe_dump(params, sort_keys=False))
+    write_text(params_file, dump_yaml(params, sort_keys=False))
     waits = [f'/{namespace}/{t.name}:{sum(n in nodes for n in TWIN.subscribers(t)) + 1}'   # + the recorder
              for t in sources] + ([f'{own_clock}:1'] if clock else [])
     remap = ['--remap', f'{clock}:={own_clock}'] if clock not in (None, own_clock) else []

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import yaml
+from ..core.yaml_io import dump_yaml
 
 from ..core.config import ros_parameter_file
 from ..core.wiring import TWIN
@@ -34,7 +34,7 @@ def _write(run: Any, records: dict[str, dict[type, Any]], writer: BagWriter, nam
     channels = [(writer.add_topic(f'/{namespace}/{t.name}', JOINT_STATE, profiles), layout(t),
                  [getattr(run, s) for s in t.signals]) for t in TWIN.topics]
     clock = writer.add_topic(f'/{namespace}/{CLOCK}', CLOCK_TYPE, profiles)
-    snapshot = yaml.safe_dump(ros_parameter_file(records, namespace), sort_keys=False)
+    snapshot = dump_yaml(ros_parameter_file(records, namespace), sort_keys=False)
     writer.add_metadata(PARAMETERS_KEY, snapshot)
     for k in range(len(run.t)):
         ns = k * period_ns

@@ -16,7 +16,7 @@ from typing import Any, Iterable
 
 import time
 
-import yaml
+from ..core.yaml_io import dump_yaml
 from mcap.writer import CompressionType, Writer
 
 from .. import __version__
@@ -34,7 +34,7 @@ BagExistsError = OutputExistsError   # the bag directory exists already and over
 
 
 def qos_yaml(profiles: list[dict[str, Any]]) -> str:
-    return yaml.safe_dump(profiles, sort_keys=False)
+    return dump_yaml(profiles, sort_keys=False)
 
 
 @dataclass
@@ -90,11 +90,11 @@ class BagContents:
         }
 
     def metadata_yaml(self) -> str:
-        return yaml.safe_dump({'rosbag2_bagfile_information': self.metadata()}, sort_keys=False)
+        return dump_yaml({'rosbag2_bagfile_information': self.metadata()}, sort_keys=False)
 
     def serialized_metadata(self) -> str:
         """The ``rosbag2`` MCAP metadata record's value: the same YAML without the top-level key."""
-        return yaml.safe_dump(self.metadata(), sort_keys=False)
+        return dump_yaml(self.metadata(), sort_keys=False)
 
 
 def bag_files(bag_dir: Path) -> tuple[str, ...]:

@@ -79,8 +79,9 @@ def _expanded_size(node: yaml.Node) -> int:
 
 def load_yaml(text: str) -> Any:
     """The value of one YAML document, or YamlError naming the line."""
-    loader = StrictLoader(text)
+    loader = None
     try:
+        loader = StrictLoader(text)
         node = loader.get_single_node()
         if node is None:
             return None
@@ -96,4 +97,18 @@ def load_yaml(text: str) -> Any:
     except RecursionError:
         raise YamlError(f'nested deeper than {MAX_DEPTH} levels') from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
+
+
+class StrictDumper(yaml.SafeDumper):
+    """The safe dumper with the loader's resolvers: a string that :func:`load_yaml` would read as a
+    number (``1e9``) is written quoted."""
+
+
+StrictDumper.yaml_implicit_resolvers = StrictLoader.yaml_implicit_resolvers
+
+
+def dump_yaml(data: Any, **kw: Any) -> str:
+    """``data`` as YAML that :func:`load_yaml` reads back as the same value (keyword arguments: yaml.dump's)."""
+    return yaml.dump(data, Dumper=StrictDumper, **kw)

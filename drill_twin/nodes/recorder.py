@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import yaml
+from ..core.yaml_io import dump_yaml
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 
@@ -186,7 +186,7 @@ class RecorderNode(Node):
                 del self._param_requests[name]
 
     def snapshot(self) -> str:
-        return yaml.safe_dump({n: {'ros__parameters': p} for n, p in sorted(self.parameters.items())},
+        return dump_yaml({n: {'ros__parameters': p} for n, p in sorted(self.parameters.items())},
                               sort_keys=False)
 
     def write_snapshot_early(self) -> None:
@@ -222,7 +222,7 @@ class RecorderNode(Node):
             self.get_logger().warning(      # (1 s) behind loses samples; a stopped lockstep run ends early
                 f'{topic}: {n} of its steps are not in the bag ({MISSING_KEY} in metadata.yaml)')
         contents = self.writer.close({PARAMETERS_KEY: self.snapshot(),
-                                      MISSING_KEY: yaml.safe_dump(missing, sort_keys=True)})
+                                      MISSING_KEY: dump_yaml(missing, sort_keys=True)})
         self.get_logger().info(f'bag {self.params.bag_dir}: {sum(t.count for t in contents.topics)} messages '
                                f'on {len(contents.topics)} topics, parameters of {len(self.parameters)} nodes')
 
