@@ -159,6 +159,12 @@ def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ['replay']:   # the replay executable's own arguments, --help included
         from .nodes.replay import run as replay
+        if not {'-h', '--help'} & set(argv):
+            from .preflight import check_ros_environment
+            try:
+                check_ros_environment()
+            except ConfigError as exc:
+                return _error(str(exc), 2)
         return replay(['replay', *argv[1:]])
     if '--window' in argv[:-1] and argv[argv.index('--window') + 1].startswith('-'):   # argparse: an option
         i = argv.index('--window')

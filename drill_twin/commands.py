@@ -15,6 +15,7 @@ from .paths import default_params_file, scenario_path
 from .preflight import check_ros_environment, parse_sets
 
 PAPER_SCENARIOS = ('paper_pi_compensation', 'paper_open_loop')
+MAX_MONOLITHIC_STEPS = 10_000_000   # the whole trajectory is held in memory (about 0.7 GB at this size)
 
 
 def _inputs(args: argparse.Namespace) -> tuple[Path, ...]:
@@ -33,9 +34,10 @@ def cmd_monolithic(args: argparse.Namespace) -> int:
     from .core.params import TimingParams
     scenario, records = _load(args)
     timing = records['plant'][TimingParams]
-    if timing.steps < 1:
+    if not 1 <= timing.steps <= MAX_MONOLITHIC_STEPS:
         raise ConfigError(f'{scenario.name}: duration_s={timing.duration_s:g} at rate_hz={timing.rate_hz:g} is '
-                          'not one step; give a longer duration')
+                          f'{timing.steps} steps; a monolithic run takes 1 to {MAX_MONOLITHIC_STEPS} (it holds '
+                          'its whole trajectory in memory)')
     if args.bag:   # before the simulation: an output that would be refused after it is refused now
         prepare_bag_dir_check(Path(args.bag), args.overwrite, _inputs(args))
     t0 = time.perf_counter()
@@ -246,6 +248,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
+    check_ros_environment()
     return bench_main(quick=args.quick)
 
 

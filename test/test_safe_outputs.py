@@ -41,6 +41,7 @@ def world(tmp_path, good_bag, monkeypatch) -> Path:
     files = {
         's.yaml': SCENARIO,
         'tiny.yaml': SCENARIO.replace('3.0', '0.001'),
+        'endless.yaml': SCENARIO.replace('3.0', '1.0e7'),
         'dup.yaml': SCENARIO + '  duration_s: 9999.0\n',
         'chars.yaml': SCENARIO.replace('{times: [0.0], values: [10.0]}', '{times: "012", values: [1, 2, 3]}'),
         'huge.yaml': SCENARIO.replace('3.0', '1' + '0' * 400),
@@ -139,7 +140,8 @@ REFUSED = [   # (argv, words in the one line); each exits 2 before any simulatio
     (['monolithic', 's.yaml', '--bag', 'foreign', '--overwrite'], 'did not create'),
     (['monolithic', 's.yaml', '--bag', 'bags/good'], 'exists there already'),
     (['monolithic', 's.yaml', '--bag', 'keep.mcap', '--overwrite'], 'not a directory'),
-    (['monolithic', 'tiny.yaml'], 'not one step'),
+    (['monolithic', 'tiny.yaml'], '0 steps'),
+    (['monolithic', 'endless.yaml'], 'in memory'),
     (['export', 'bags/good', '--out', 'bags/good/good_0.mcap'], 'input'),
     (['export', 'bags/good', '--out', 'bags/good/metadata.yaml'], 'input'),
     (['export', 'bags/good', '--out', 'x.parquet', '--format', 'csv'], 'agree'),
@@ -302,3 +304,9 @@ def test_ctrl_c_of_an_overwriting_run_keeps_the_old_bag(world, ros_domain):
     print(f'run stopped {time.monotonic() - t0:.2f} s after SIGINT')
     assert code == 130, seen + rest
     assert snapshot(bag) == old and leftovers(world) == []
+
+
+def test_the_recorder_refuses_arguments_of_its_own_instead_of_recording_to_the_default(world):
+    r = subprocess.run([str(BIN / 'recorder'), '--bogus'], capture_output=True, text=True, timeout=60, cwd=world)
+    assert r.returncode == 2 and '--bogus' in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (world / 'bags' / 'run').exists()

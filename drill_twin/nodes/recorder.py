@@ -265,8 +265,13 @@ def main(args: list[str] | None = None) -> int:
     import sys
     from dataclasses import fields
 
-    from .runtime import wants_help
-    if wants_help(sys.argv if args is None else args):   # starts nothing, creates no bag
+    from .runtime import own_arguments, wants_help
+    argv = sys.argv if args is None else args
+    if own_arguments(argv) and not wants_help(argv):   # a typo would otherwise record ./bags/run
+        print(f"error: unexpected argument(s) {' '.join(own_arguments(argv))}: the recorder takes only "
+              '--ros-args (e.g. --ros-args -p bag_dir:=bags/live)', file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    if wants_help(argv):   # starts nothing, creates no bag
         print(__doc__.strip() + '\n\nparameters (--ros-args -p NAME:=VALUE):')
         for cls in (RecorderParams, TimingParams):
             for f in fields(cls):

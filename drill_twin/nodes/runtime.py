@@ -70,11 +70,15 @@ def make_executor(context: Any = None) -> Any:
         return rclpy.executors.SingleThreadedExecutor(context=context)
 
 
+def own_arguments(argv: Sequence[str]) -> list[str]:
+    """An executable's own arguments: those before ``--ros-args``."""
+    own = list(argv[1:])
+    return own[:own.index('--ros-args')] if '--ros-args' in own else own
+
+
 def wants_help(argv: Sequence[str]) -> bool:
     """``-h``/``--help`` among an executable's own arguments (before ``--ros-args``)."""
-    own = list(argv[1:])
-    if '--ros-args' in own:
-        own = own[:own.index('--ros-args')]
+    own = own_arguments(argv)
     return '-h' in own or '--help' in own
 
 
