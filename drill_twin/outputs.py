@@ -105,15 +105,17 @@ def read_manifest(directory: Path) -> set[str] | None:
         return None
 
 
+def _write_manifest(directory: Path, files: Iterable[str]) -> None:
+    write_text(Path(directory) / MANIFEST, json.dumps({'written_by': 'drill_twin', 'files': sorted(files)}, indent=1)
+               + '\n')
+
+
 def add_to_manifest(directory: Path, names: Iterable[str]) -> None:
     """Record ``names`` as written by the project into ``directory`` (the manifest itself is atomic)."""
-    directory = Path(directory)
-    files = sorted((read_manifest(directory) or set()) | {str(n) for n in names})
-    with atomic_path(directory / MANIFEST) as tmp:
-        tmp.write_text(json.dumps({'written_by': 'drill_twin', 'files': files}, indent=1) + '\n')
+    _write_manifest(directory, (read_manifest(directory) or set()) | {str(n) for n in names})
 
 
-def check_file(target: Path, inputs: Iterable[Path] = (), what: str = '--out', directory_owned: bool = True) -> Path:
+def check_file(target: Path, inputs: Iterable[Path] = (), what: str = '--out') -> Path:
     """An output file: refused when it is a directory or a special file, an input or inside an input bag,
     or when its directory is not writable. Returns the path."""
     target = Path(target)
@@ -171,8 +173,7 @@ def remove_ours(directory: Path, keep: Iterable[str] = ()) -> None:
         if p.is_symlink() or p.is_file():
             p.unlink()
     if ours - keep:
-        with atomic_path(directory / MANIFEST) as tmp:
-            tmp.write_text(json.dumps({'written_by': 'drill_twin', 'files': sorted(ours & keep)}, indent=1) + '\n')
+        _write_manifest(directory, ours & keep)
 
 
 def temp_name(target: Path) -> Path:
@@ -200,22 +201,6 @@ def write_text(target: Path, text: str) -> Path:
     with atomic_path(target) as tmp:
         tmp.write_text(text)
     return Path(target)
-
-
-def write_results(directory: Path, names: Iterable[str], stale: bool = True) -> None:
-    """Record ``names`` as this run's files in ``directory``; with ``stale`` the project's files of an
-    earlier run that this one did not write again (a heat map of a slice no longer in the grid) go."""
-    directory = Path(directory)
-    names = {str(n) for n in names}
-    if stale:
-        for old in (read_manifest(directory) or set()) - names:
-            p = directory / old
-            if p.is_file() or p.is_symlink():
-                p.unlink()
-        with atomic_path(directory / MANIFEST) as tmp:
-            tmp.write_text(json.dumps({'written_by': 'drill_twin', 'files': sorted(names)}, indent=1) + '\n')
-    else:
-        add_to_manifest(directory, names)
 
 
 def claim_dir(directory: Path, names: Iterable[str] = ()) -> Path:
@@ -252,12 +237,11 @@ class StagedDir:
         claim_dir(self.path, self.files)
         return self.path
 
-    def commit(self, names: Iterable[str] | None = None) -> Path:
-        """The new directory in place of the old; ``names``: the files written (the manifest then lists
-        exactly those)."""
-        if names is not None:
-            write_results(self.path, names, stale=False)
+    def commit(self) -> Path:
+        """The new directory in place of the old (everything in a staged one is the project's: its manifest
+        lists it all)."""
         if self.staging is not None and not self.done:
+            add_to_manifest(self.path, [p.name for p in self.path.iterdir() if p.name != MANIFEST])
             old = self.staging / f'{self.target.name}.old'
             if self.target.exists():
                 os.rename(self.target, old)

@@ -240,6 +240,19 @@ def test_an_overwrite_replaces_only_the_projects_files_and_keeps_the_users(world
     assert leftovers(world) == []
 
 
+def test_a_result_directory_is_replaced_whole_and_an_earlier_runs_files_go(world, capfd):
+    out = world / 'results' / 'good'
+    assert run_cli(['analyze', 'bags/good', '--out', 'results/good'], capfd)[0] == 0
+    first = sorted(p.name for p in out.iterdir())
+    (out / 'stale_heatmap.png').write_text('from an earlier grid\n')
+    from drill_twin.outputs import add_to_manifest
+    add_to_manifest(out, ['stale_heatmap.png'])
+    code, err = run_cli(['analyze', 'bags/good', '--out', 'results/good'], capfd)
+    assert code == 0, err
+    assert sorted(p.name for p in out.iterdir()) == first and 'metrics.json' in first and MANIFEST in first
+    assert leftovers(world) == []
+
+
 def test_repair_keeps_the_old_metadata_and_its_missing_steps(world, capfd):
     bag = world / 'bags' / 'good'
     meta = (bag / 'metadata.yaml').read_text()
