@@ -63,6 +63,7 @@ def world(tmp_path, good_bag, monkeypatch) -> Path:
     (tmp_path / 'bomb_scenario.yaml').write_text(BOMB + 'scenario: {name: bomb, duration_s: 3.0, description: *i}\n')
     shutil.copytree(good_bag, tmp_path / 'bags' / 'good')
     os.mkfifo(tmp_path / 'fifo.csv')
+    os.mkfifo(tmp_path / 'fifo.yaml')
     fifo_bag = tmp_path / 'fifobag'
     shutil.copytree(good_bag, fifo_bag)
     (fifo_bag / 'good_0.mcap').unlink()
@@ -124,6 +125,9 @@ REFUSED = [   # (argv, words in the one line); each exits 2 before any simulatio
     (['run', 's.yaml', '--bag-dir', '.', '--name', 'foreign', '--overwrite'], 'did not create'),
     (['run', 's.yaml', '--log-dir', 'keep.mcap'], 'not a directory'),
     (['run', 'dup.yaml'], 'given twice'),
+    (['run', 'fifo.yaml'], 'not a regular file'),
+    (['run', 's.yaml', '--params', '/dev/zero'], 'not a regular file'),
+    (['study', 'fifo.yaml'], 'not a regular file'),
     (['run', 'chars.yaml'], 'setpoint_times'),
     (['run', 'huge.yaml'], 'duration_s'),
     (['run', 'bomb_scenario.yaml'], 'alias'),

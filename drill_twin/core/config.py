@@ -48,8 +48,15 @@ def _field_names(classes: tuple[type, ...]) -> set[str]:
     return {f.name for cls in classes for f in fields(cls)}
 
 
+MAX_FILE_BYTES = 16 * 1024 * 1024   # a scenario, parameter file or study spec is far smaller
+
+
 def _load_yaml(path: Path) -> Any:
     try:
+        if Path(path).exists() and not Path(path).is_file():
+            raise ConfigError(f'{path}: not a regular file (a directory, FIFO or device; expected a YAML file)')
+        if Path(path).stat().st_size > MAX_FILE_BYTES:
+            raise ConfigError(f'{path}: larger than {MAX_FILE_BYTES // 2**20} MiB (expected a YAML file)')
         text = Path(path).read_text()
     except OSError as exc:
         raise ConfigError(f'{path}: cannot read ({exc.strerror})') from None
