@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -133,7 +134,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     bag = Path(args.bag)
     out = Path(args.out) if args.out else Path('results') / (bag.stem if bag.is_file() else bag.name)
     window = _window(args.window)
-    with StagedDir(out, True, (bag_dir_of(bag),), '--out') as staging:
+    name = bag.stem if bag.is_file() else Path(os.path.abspath(bag)).name
+    with StagedDir(out, True, (bag_dir_of(bag),), '--out', ('metrics.json', f'{name}.png', f'{name}_phase.png')) \
+            as staging:
         m, pngs = analyze(bag, staging, window)
     print(f'{bag}: {m["samples"]} samples, {m["duration_s"]:.2f} s')
     for line in m['incomplete']:

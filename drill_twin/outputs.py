@@ -128,9 +128,12 @@ def check_file(target: Path, inputs: Iterable[Path] = (), what: str = '--out') -
     return target
 
 
-def check_dir(target: Path, inputs: Iterable[Path] = (), what: str = '--out', overwrite: bool = True) -> Path:
+def check_dir(target: Path, inputs: Iterable[Path] = (), what: str = '--out', overwrite: bool = True,
+              known: Iterable[str] = ()) -> Path:
     """An output directory: missing, empty, or one the project created (a manifest) holding nothing else
-    than what it wrote. Without ``overwrite`` an existing non-empty one is refused. Returns the path."""
+    than what it wrote; one without a manifest that holds only ``known`` names (what the command writes
+    there: a bag or a result of a version before manifests) counts as the project's too. Without
+    ``overwrite`` an existing non-empty one is refused. Returns the path."""
     target = Path(target)
     _clashes(target, inputs, what)
     if target.exists() or target.is_symlink():
@@ -143,6 +146,8 @@ def check_dir(target: Path, inputs: Iterable[Path] = (), what: str = '--out', ov
                 raise OutputExistsError(f'{what} {target}: exists there already (overwrite it with --overwrite or '
                                         'overwrite:=true, or choose another name)')
             ours = read_manifest(target)
+            if ours is None and known and present <= set(known):
+                ours = present
             if ours is None:
                 raise OutputError(f'{what} {target}: an existing directory drill_twin did not create (no '
                                   f'{MANIFEST} in it), so it is not replaced; choose a new or empty directory')
@@ -220,7 +225,7 @@ class StagedDir:
 
     def __init__(self, target: Path, overwrite: bool, inputs: Iterable[Path] = (), what: str = '--out',
                  files: Iterable[str] = (), stage_new: bool = True) -> None:
-        self.target = Path(os.path.abspath(check_dir(Path(target), inputs, what, overwrite)))
+        self.target = Path(os.path.abspath(check_dir(Path(target), inputs, what, overwrite, files)))
         self.files = tuple(files)
         existing = self.target.is_dir() and any(p.name != MANIFEST for p in self.target.iterdir())
         if existing or stage_new:

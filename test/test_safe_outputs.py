@@ -257,6 +257,17 @@ def test_a_result_directory_is_replaced_whole_and_an_earlier_runs_files_go(world
     assert leftovers(world) == []
 
 
+def test_a_bag_written_before_manifests_is_replaced_and_anything_else_is_not(world, capfd):
+    bag = world / 'bags' / 'good'
+    (bag / MANIFEST).unlink()   # metadata.yaml and good_0.mcap only: a bag as the project writes it
+    assert run_cli(['monolithic', 's.yaml', '--bag', 'bags/good', '--overwrite'], capfd)[0] == 0
+    assert (bag / MANIFEST).exists()
+    (bag / MANIFEST).unlink()
+    (bag / 'study.yaml').write_text('the user\'s\n')
+    code, err = run_cli(['monolithic', 's.yaml', '--bag', 'bags/good', '--overwrite'], capfd)
+    assert code == 2 and 'did not create' in err and (bag / 'study.yaml').read_text() == 'the user\'s\n'
+
+
 def test_repair_keeps_the_old_metadata_and_its_missing_steps(world, capfd):
     bag = world / 'bags' / 'good'
     meta = (bag / 'metadata.yaml').read_text()
@@ -327,3 +338,16 @@ def test_the_recorder_refuses_arguments_of_its_own_instead_of_recording_to_the_d
     r = subprocess.run([str(BIN / 'recorder'), '--bogus'], capture_output=True, text=True, timeout=60, cwd=world)
     assert r.returncode == 2 and '--bogus' in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not (world / 'bags' / 'run').exists()
+
+
+def test_ctrl_c_while_export_writes_keeps_the_old_table_whole(world, capfd, monkeypatch):
+    import numpy as np
+    old = 'an earlier complete export\n'
+    (world / 'table.csv').write_text(old)
+
+    def cut_short(path, *args, **kw):   # half a table written, then Ctrl-C
+        Path(path).write_text('t_s,omega1_rad_s\n0.0,1.')
+        raise KeyboardInterrupt
+    monkeypatch.setattr(np, 'savetxt', cut_short)
+    code, _err = run_cli(['export', 'bags/good', '--out', 'table.csv'], capfd)
+    assert code == 130 and (world / 'table.csv').read_text() == old and leftovers(world) == []

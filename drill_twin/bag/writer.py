@@ -106,7 +106,7 @@ def bag_files(bag_dir: Path) -> tuple[str, ...]:
 def prepare_bag_dir_check(bag_dir: Path, overwrite: bool, inputs: Iterable[Path] = ()) -> Path:
     """Raise BagExistsError if ``bag_dir`` holds something and ``overwrite`` is not set, OutputError if it
     is no directory the project created (or an input); returns the checked path."""
-    return check_dir(Path(bag_dir), inputs, 'bag', overwrite)
+    return check_dir(Path(bag_dir), inputs, 'bag', overwrite, bag_files(bag_dir))
 
 
 def prepare_bag_dir(bag_dir: Path, overwrite: bool) -> Path:
