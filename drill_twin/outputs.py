@@ -168,17 +168,17 @@ def foreign_files(directory: Path) -> list[str]:
     return sorted(p.name for p in Path(directory).iterdir() if p.name != MANIFEST and p.name not in ours)
 
 
-def remove_ours(directory: Path, keep: Iterable[str] = ()) -> None:
-    """Delete the files the manifest of ``directory`` lists (except ``keep``); nothing else."""
+def remove_ours(directory: Path, known: Iterable[str] = ()) -> None:
+    """Delete the files the manifest of ``directory`` lists, or without one the ``known`` names (as
+    :func:`check_dir` accepted it); nothing else."""
     directory = Path(directory)
-    keep = set(keep)
-    ours = read_manifest(directory) or set()
-    for name in ours - keep:
+    ours = read_manifest(directory)
+    for name in (ours if ours is not None else set(known)):
         p = directory / name
         if p.is_symlink() or p.is_file():
             p.unlink()
-    if ours - keep:
-        _write_manifest(directory, ours & keep)
+    if ours:
+        _write_manifest(directory, ())
 
 
 def temp_name(target: Path) -> Path:

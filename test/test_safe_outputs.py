@@ -351,3 +351,15 @@ def test_ctrl_c_while_export_writes_keeps_the_old_table_whole(world, capfd, monk
     monkeypatch.setattr(np, 'savetxt', cut_short)
     code, _err = run_cli(['export', 'bags/good', '--out', 'table.csv'], capfd)
     assert code == 130 and (world / 'table.csv').read_text() == old and leftovers(world) == []
+
+
+def test_a_recorder_overwriting_in_place_removes_the_old_bags_files_first(world):
+    from drill_twin.bag.writer import prepare_bag_dir
+    bag = world / 'bags' / 'good'
+    for manifest in (True, False):   # this version's bag, and one from before manifests
+        if not manifest:
+            (bag / MANIFEST).unlink()
+            (bag / 'metadata.yaml').write_text('old\n')
+            (bag / 'good_0.mcap').write_text('old\n')
+        mcap = prepare_bag_dir(bag, overwrite=True)
+        assert mcap == bag / 'good_0.mcap' and sorted(p.name for p in bag.iterdir()) == [MANIFEST]

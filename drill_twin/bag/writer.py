@@ -114,7 +114,7 @@ def prepare_bag_dir(bag_dir: Path, overwrite: bool) -> Path:
     files in it are removed); returns the .mcap path."""
     bag_dir = Path(os.path.abspath(prepare_bag_dir_check(Path(bag_dir), overwrite)))
     if bag_dir.exists():
-        remove_ours(bag_dir)
+        remove_ours(bag_dir, bag_files(bag_dir))
     claim_dir(bag_dir, bag_files(bag_dir))
     return bag_dir / f'{bag_dir.name}_0.mcap'
 

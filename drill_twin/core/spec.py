@@ -74,9 +74,11 @@ def validate_value(cls: type, name: str, value: Any) -> Any:
             raise ParameterError(f'{name}={value!r} is not allowed (expected {spec.allowed()})')
         return value
     if isinstance(default, tuple):
-        if not isinstance(value, (list, tuple)) or not all(finite_number(v) for v in value):
-            raise ParameterError(f'{name}={_short(value)} is not a list of finite numbers (a string is no list)')
-        seq = tuple(float(v) for v in value)
+        sequence = hasattr(value, '__iter__') and not isinstance(value, (str, bytes, dict))
+        items = list(value) if sequence else []
+        if not sequence or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in items):
+            raise ParameterError(f'{name}={_short(value)} is not a list of numbers (a string is no list)')
+        seq = tuple(float(v) if finite_number(v) else (v if isinstance(v, float) else math.inf) for v in items)
         for v in seq:
             _check_number(name, v, spec)
         return seq
