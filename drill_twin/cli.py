@@ -17,15 +17,29 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from typing import Sequence
 
-from .bag.reader import BagError
-from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_export, cmd_monolithic, cmd_paper,
-                       cmd_redrive, cmd_repair, cmd_report, cmd_run)
-from .core.config import ConfigError
-from .core.twin import NonFiniteStateError
-from .pipes import stacks_on_signal, without_broken_pipe
+
+def _exit_130(_signum: int, _frame: object) -> None:
+    raise SystemExit(130)
+
+
+# Ctrl-C while the modules below load (a second or so): exit 130 without a traceback; main() restores
+# Python's handler (KeyboardInterrupt) for the verbs
+if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    try:
+        signal.signal(signal.SIGINT, _exit_130)
+    except ValueError:   # imported outside the main thread
+        pass
+
+from .bag.reader import BagError  # noqa: E402
+from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_export,  # noqa: E402
+                       cmd_monolithic, cmd_paper, cmd_redrive, cmd_repair, cmd_report, cmd_run)
+from .core.config import ConfigError  # noqa: E402
+from .core.twin import NonFiniteStateError  # noqa: E402
+from .pipes import stacks_on_signal, without_broken_pipe  # noqa: E402
 
 
 EXAMPLES = {   # verb -> what its --help shows under "examples"
@@ -151,6 +165,8 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    if signal.getsignal(signal.SIGINT) is _exit_130:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     stacks_on_signal()
     return without_broken_pipe(lambda: _main(argv))
 

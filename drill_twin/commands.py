@@ -10,6 +10,7 @@ from pathlib import Path
 from .core.config import ConfigError, Scenario, load_scenario, resolve, twin_config
 from .core.summary import summarize
 from .core.twin import run_monolithic
+from .interruptible import interruptible
 from .outputs import (StagedDir, bag_dir_of, check_dir, check_file, check_name, check_namespace,
                       write_text)
 from .paths import default_params_file, scenario_path
@@ -42,7 +43,7 @@ def cmd_monolithic(args: argparse.Namespace) -> int:
     if args.bag:   # before the simulation: an output that would be refused after it is refused now
         prepare_bag_dir_check(Path(args.bag), args.overwrite, _inputs(args))
     t0 = time.perf_counter()
-    traj = run_monolithic(twin_config(records))
+    traj = interruptible(run_monolithic, twin_config(records))   # Ctrl-C ends it at once
     wall = time.perf_counter() - t0
     print(f'{scenario.name}: monolithic, {len(traj.t) - 1} steps in {wall:.3f} s wall')
     for line in summarize(traj.t, traj.omega1, traj.omega2).lines():
@@ -111,6 +112,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
     for name in PAPER_SCENARIOS:
         args.scenario, args.name = name, None
         code = cmd_run(args)
+        if code == 130:   # Ctrl-C: no further run
+            return code
         worst = worst or code
         print()
     if worst == 0:

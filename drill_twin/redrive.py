@@ -27,7 +27,7 @@ def redrive(bag: Path, out_bag: Path, run_dir: Path, sets: dict[str, dict[str, A
     the bag, changed by ``sets`` ({node: {parameter: value}}). Returns (exit code, messages)."""
     from .bag.reader import open_bag
     from .core.config import records_for
-    staged = StagedDir(out_bag, overwrite, (bag_dir_of(bag),), 'bag', bag_files(out_bag), stage_new=False)
+    staged = StagedDir(out_bag, overwrite, (bag_dir_of(bag),), 'bag', bag_files(out_bag))   # in place when done
     recorded = open_bag(bag)
     js = recorded.find('/joint_states')
     if js is None:

@@ -363,3 +363,19 @@ def test_a_recorder_overwriting_in_place_removes_the_old_bags_files_first(world)
             (bag / 'good_0.mcap').write_text('old\n')
         mcap = prepare_bag_dir(bag, overwrite=True)
         assert mcap == bag / 'good_0.mcap' and sorted(p.name for p in bag.iterdir()) == [MANIFEST]
+
+
+@pytest.mark.parametrize('after', ['at once', 'once it has threads'])
+def test_ctrl_c_of_a_monolithic_run_ends_it_with_130_and_writes_nothing(world, after):
+    """Whether SIGINT arrives while the interpreter starts, the modules load or the compiled loop runs:
+    exit 130 (or death by SIGINT before Python handles signals, which a shell shows as 130), no traceback."""
+    (world / 'long.yaml').write_text(SCENARIO.replace('3.0', '90000.0'))   # 9e6 steps: tens of seconds here
+    p = subprocess.Popen([str(BIN / 'drill-twin'), 'monolithic', 'long.yaml', '--bag', 'bags/long'],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=world)
+    if after == 'once it has threads':   # numba's and the loop's
+        while not Path(f'/proc/{p.pid}/task').exists() or len(os.listdir(f'/proc/{p.pid}/task')) < 2:
+            time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode in (130, -signal.SIGINT) and 'Traceback' not in err, err
+    assert not (world / 'bags' / 'long').exists() and leftovers(world) == []

@@ -70,10 +70,14 @@ def cmd_study(args: argparse.Namespace) -> int:
             raise
         raise ConfigError(f'--scheduler {args.scheduler}: {type(exc).__name__}: {exc}') from None
     elapsed = time.monotonic() - start
-    with staged as d:
-        written = [write_csv(rows, d / 'cells.csv'), write_parquet(rows, d / 'cells.parquet')]
-        if not args.no_plots:
-            written += heat_maps(rows, d)
+    try:
+        with staged as d:
+            written = [write_csv(rows, d / 'cells.csv'), write_parquet(rows, d / 'cells.parquet')]
+            if not args.no_plots:
+                written += heat_maps(rows, d)
+    except KeyboardInterrupt:
+        print(f'\ninterrupted while writing the results: nothing written ({out}/ is unchanged)', file=sys.stderr)
+        return 130
     print(f'{len(rows)} cells in {elapsed:.1f} s', *summary(rows), sep='\n')
     for p in written:
         print(f'  wrote {out / p.name}')
