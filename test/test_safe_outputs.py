@@ -3,115 +3,14 @@
 and leave no temporary file. Almost all are refused before anything is simulated; a few run."""
 from __future__ import annotations
 
-import hashlib
-import os
-import shutil
-import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
 
 from conftest import BIN
-from drill_twin.cli import main
-from drill_twin.outputs import MANIFEST, STAGING_PREFIX, TEMP_MARK
-
-SCENARIO = 'scenario:\n  name: short\n  duration_s: 3.0\n  setpoint: {times: [0.0], values: [10.0]}\n'
-STUDY = 'study:\n  name: t\n  duration_s: 60.0\n  omega_ref: [10.0]\n  controller: [pi]\n'
-BOMB = 'a: &a [x,x,x,x,x,x,x,x,x]\n' + ''.join(
-    f'{n}: &{n} [{",".join([f"*{p}"] * 9)}]\n' for p, n in zip('abcdefgh', 'bcdefghi'))
-
-
-@pytest.fixture(scope='module')
-def good_bag(tmp_path_factory) -> Path:
-    """A monolithic run written as a bag (3 s at 100 Hz), copied into every case's directory."""
-    d = tmp_path_factory.mktemp('bag')
-    (d / 's.yaml').write_text(SCENARIO)
-    assert main(['monolithic', str(d / 's.yaml'), '--bag', str(d / 'good')]) == 0
-    return d / 'good'
-
-
-@pytest.fixture
-def world(tmp_path, good_bag, monkeypatch) -> Path:
-    """The working directory of a case: a scenario, study specs, a bag of the project's, and the user's
-    files everywhere an output could land (canaries)."""
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv('ROS_LOG_DIR', str(tmp_path / 'roslog'))
-    files = {
-        's.yaml': SCENARIO,
-        'tiny.yaml': SCENARIO.replace('3.0', '0.001'),
-        'endless.yaml': SCENARIO.replace('3.0', '1.0e7'),
-        'dup.yaml': SCENARIO + '  duration_s: 9999.0\n',
-        'chars.yaml': SCENARIO.replace('{times: [0.0], values: [10.0]}', '{times: "012", values: [1, 2, 3]}'),
-        'huge.yaml': SCENARIO.replace('3.0', '1' + '0' * 400),
-        'bomb_scenario.yaml': SCENARIO.replace('short', 'bomb') + '  description: *i\n' + BOMB.replace('\n', '\n#', 0),
-        'study.yaml': STUDY,
-        'dup_study.yaml': STUDY + '  duration_s: 70.0\n',
-        'bomb.yaml': BOMB + 'study: {name: t, description: *i}\n',
-        'grid.yaml': STUDY.replace('[10.0]', '{start: 0.001, stop: 100.0, step: 0.000005}'),
-        'grid2.yaml': STUDY.replace('[10.0]', '{start: 0.1, stop: 100.0, step: 0.01}').replace(
-            '[pi]', '[pi, soft_torque, z_torque, lqr]') + '  t_d_scale: {start: 0.1, stop: 25.0, step: 0.1}\n',
-        'tiny_step.yaml': STUDY.replace('[10.0]', '{start: 1.0, stop: 2.0, step: 5e-324}'),
-        'keep.mcap': 'the user\'s\n', 'keep.mcap.orig': 'the user\'s\n', 'notes.yaml': 'mine: 1\n',
-        'foreign/thesis.tex': 'the user\'s\n', 'bags/keep.mcap': 'the user\'s\n',
-        'outside.yaml': 'the target of a symlink\n',
-    }
-    for name, text in files.items():
-        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        (tmp_path / name).write_text(text)
-    (tmp_path / 'bomb_scenario.yaml').write_text(BOMB + 'scenario: {name: bomb, duration_s: 3.0, description: *i}\n')
-    shutil.copytree(good_bag, tmp_path / 'bags' / 'good')
-    os.mkfifo(tmp_path / 'fifo.csv')
-    os.mkfifo(tmp_path / 'fifo.yaml')
-    fifo_bag = tmp_path / 'fifobag'
-    shutil.copytree(good_bag, fifo_bag)
-    (fifo_bag / 'good_0.mcap').unlink()
-    os.mkfifo(fifo_bag / 'good_0.mcap')
-    dir_bag = tmp_path / 'dirbag'
-    shutil.copytree(good_bag, dir_bag)
-    (dir_bag / 'good_0.mcap').unlink()
-    (dir_bag / 'good_0.mcap').mkdir()
-    twice = tmp_path / 'twice'
-    shutil.copytree(good_bag, twice)
-    meta = (twice / 'metadata.yaml').read_text()
-    (twice / 'metadata.yaml').write_text(meta.replace('relative_file_paths:\n  - good_0.mcap\n',
-                                                      'relative_file_paths:\n  - good_0.mcap\n  - good_0.mcap\n'))
-    linked = tmp_path / 'linked'
-    shutil.copytree(good_bag, linked)
-    (linked / 'metadata.yaml').unlink()
-    (linked / 'metadata.yaml').symlink_to(tmp_path / 'outside.yaml')
-    badparams = tmp_path / 'badparams'
-    shutil.copytree(good_bag, badparams)
-    text = (badparams / 'metadata.yaml').read_text()
-    (badparams / 'metadata.yaml').write_text(text.replace('t_d: 500.0', 't_d: abc'))
-    bombbag = tmp_path / 'bombbag'
-    shutil.copytree(good_bag, bombbag)
-    (bombbag / 'metadata.yaml').write_text(BOMB + 'rosbag2_bagfile_information: *i\n')
-    return tmp_path
-
-
-def snapshot(root: Path) -> dict[str, str]:
-    """Every entry under ``root`` (not following links): its content hash, link target or kind."""
-    out = {}
-    for dirpath, dirnames, filenames in os.walk(root):
-        for name in dirnames + filenames:
-            p = Path(dirpath) / name
-            rel = str(p.relative_to(root))
-            if p.is_symlink():
-                out[rel] = 'link:' + os.readlink(p)
-            elif p.is_fifo():
-                out[rel] = 'fifo'
-            elif p.is_dir():
-                out[rel] = 'dir'
-            else:
-                out[rel] = hashlib.sha256(p.read_bytes()).hexdigest()
-    return out
-
-
-def leftovers(root: Path) -> list[str]:
-    return [str(p) for p in root.rglob('*') if TEMP_MARK in p.name or p.name.startswith(STAGING_PREFIX)]
-
+from drill_twin.outputs import MANIFEST
+from hostile_world import SCENARIO, good_bag, leftovers, run_cli, snapshot, world  # noqa: F401 (fixtures)
 
 REFUSED = [   # (argv, words in the one line); each exits 2 before any simulation
     (['run', 's.yaml', '--name', '..', '--overwrite'], '--name'),
@@ -179,14 +78,6 @@ REFUSED = [   # (argv, words in the one line); each exits 2 before any simulatio
     (['replay', 'bags/good', '--rate', '1e-300'], '--rate'),
     (['replay', 'bags/good', '--remap', '/a:='], '--remap'),
 ]
-
-
-def run_cli(argv: list[str], capfd) -> tuple[int, str]:
-    try:
-        code = main(argv)
-    except SystemExit as exc:   # argparse (replay's own parser)
-        code = exc.code
-    return code, capfd.readouterr().err
 
 
 @pytest.mark.parametrize('argv, words', REFUSED, ids=[' '.join(a)[:60] for a, _ in REFUSED])
@@ -283,74 +174,10 @@ def test_repair_keeps_the_old_metadata_and_its_missing_steps(world, capfd):
     assert code == 0 and 'warning: /drill/joint_states: 4710 of its steps are not in the bag' in err
 
 
-def test_ctrl_c_of_a_study_writes_the_finished_cells_as_partial_and_keeps_the_old_result(world):
-    """SIGINT while cells run: exit 130, the finished cells in <out>.partial/, the old result unchanged."""
-    out = world / 'results' / 't'
-    out.mkdir(parents=True)
-    (out / MANIFEST).write_text('{"files": ["cells.csv"]}\n')
-    (out / 'cells.csv').write_text('an earlier complete table\n')
-    spec = world / 'long.yaml'
-    spec.write_text(STUDY.replace('[10.0]', '{start: 1.0, stop: 100.0, step: 1.0}').replace('60.0', '3000.0'))
-    p = subprocess.Popen([str(BIN / 'drill-twin'), 'study', str(spec), '--out', str(out), '--workers', '2'],
-                         stderr=subprocess.PIPE, text=True, cwd=world)
-    seen = ''
-    while '/100 cells' not in seen:   # the first batch finished
-        char = p.stderr.read(1)
-        assert char, seen
-        seen += char
-    p.send_signal(signal.SIGINT)
-    t0 = time.monotonic()
-    err = seen + p.stderr.read()
-    code = p.wait(timeout=60)
-    print(f'study stopped {time.monotonic() - t0:.2f} s after SIGINT')
-    assert code == 130, err
-    assert 'Traceback' not in err and 'interrupted:' in err
-    assert (out / 'cells.csv').read_text() == 'an earlier complete table\n'
-    rows = (world / 'results' / 't.partial' / 'cells.csv').read_text().splitlines()
-    assert 2 <= len(rows) < 101   # the header and the finished cells, not all of them
-    assert leftovers(world) == []
-
-
-def test_ctrl_c_of_an_overwriting_run_keeps_the_old_bag(world, ros_domain):
-    """SIGINT while a recorded run replaces a bag: exit 130, the old bag exactly as it was, no staging."""
-    bag = world / 'bags' / 'good'
-    old = snapshot(bag)
-    (world / 'long.yaml').write_text(SCENARIO.replace('3.0', '600.0'))
-    p = subprocess.Popen([str(BIN / 'drill-twin'), 'run', 'long.yaml', '--name', 'good', '--overwrite'],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=world)
-    seen = ''
-    for line in p.stdout:
-        seen += line
-        if ' simulated (' in line:   # stepping, and recording beside the old bag
-            break
-    assert ' simulated (' in seen, seen
-    assert any(q.name.startswith(STAGING_PREFIX) for q in (world / 'bags').iterdir())
-    p.send_signal(signal.SIGINT)
-    t0 = time.monotonic()
-    rest = p.stdout.read()
-    code = p.wait(timeout=60)
-    print(f'run stopped {time.monotonic() - t0:.2f} s after SIGINT')
-    assert code == 130, seen + rest
-    assert snapshot(bag) == old and leftovers(world) == []
-
-
 def test_the_recorder_refuses_arguments_of_its_own_instead_of_recording_to_the_default(world):
     r = subprocess.run([str(BIN / 'recorder'), '--bogus'], capture_output=True, text=True, timeout=60, cwd=world)
     assert r.returncode == 2 and '--bogus' in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not (world / 'bags' / 'run').exists()
-
-
-def test_ctrl_c_while_export_writes_keeps_the_old_table_whole(world, capfd, monkeypatch):
-    import numpy as np
-    old = 'an earlier complete export\n'
-    (world / 'table.csv').write_text(old)
-
-    def cut_short(path, *args, **kw):   # half a table written, then Ctrl-C
-        Path(path).write_text('t_s,omega1_rad_s\n0.0,1.')
-        raise KeyboardInterrupt
-    monkeypatch.setattr(np, 'savetxt', cut_short)
-    code, _err = run_cli(['export', 'bags/good', '--out', 'table.csv'], capfd)
-    assert code == 130 and (world / 'table.csv').read_text() == old and leftovers(world) == []
 
 
 def test_a_recorder_overwriting_in_place_removes_the_old_bags_files_first(world):
@@ -363,19 +190,3 @@ def test_a_recorder_overwriting_in_place_removes_the_old_bags_files_first(world)
             (bag / 'good_0.mcap').write_text('old\n')
         mcap = prepare_bag_dir(bag, overwrite=True)
         assert mcap == bag / 'good_0.mcap' and sorted(p.name for p in bag.iterdir()) == [MANIFEST]
-
-
-@pytest.mark.parametrize('after', ['at once', 'once it has threads'])
-def test_ctrl_c_of_a_monolithic_run_ends_it_with_130_and_writes_nothing(world, after):
-    """Whether SIGINT arrives while the interpreter starts, the modules load or the compiled loop runs:
-    exit 130 (or death by SIGINT before Python handles signals, which a shell shows as 130), no traceback."""
-    (world / 'long.yaml').write_text(SCENARIO.replace('3.0', '90000.0'))   # 9e6 steps: tens of seconds here
-    p = subprocess.Popen([str(BIN / 'drill-twin'), 'monolithic', 'long.yaml', '--bag', 'bags/long'],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=world)
-    if after == 'once it has threads':   # numba's and the loop's
-        while not Path(f'/proc/{p.pid}/task').exists() or len(os.listdir(f'/proc/{p.pid}/task')) < 2:
-            time.sleep(0.05)
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    assert p.returncode in (130, -signal.SIGINT) and 'Traceback' not in err, err
-    assert not (world / 'bags' / 'long').exists() and leftovers(world) == []
