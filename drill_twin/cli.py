@@ -16,16 +16,30 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 from typing import Sequence
 
-from .bag.reader import BagError
-from .bag.writer import BagExistsError
-from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_export, cmd_monolithic, cmd_paper,
-                       cmd_redrive, cmd_repair, cmd_report, cmd_run)
-from .core.config import ConfigError
-from .core.twin import NonFiniteStateError
-from .pipes import stacks_on_signal, without_broken_pipe
+
+def _exit_130(_signum: int, _frame: object) -> None:
+    raise SystemExit(130)
+
+
+# Ctrl-C while the modules below load (a second or so): exit 130 without a traceback; main() restores
+# Python's handler (KeyboardInterrupt) for the verbs
+if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    try:
+        signal.signal(signal.SIGINT, _exit_130)
+    except ValueError:   # imported outside the main thread
+        pass
+
+from .bag.reader import BagError  # noqa: E402
+from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_export,  # noqa: E402
+                       cmd_monolithic, cmd_paper, cmd_redrive, cmd_repair, cmd_report, cmd_run)
+from .core.config import ConfigError  # noqa: E402
+from .core.twin import NonFiniteStateError  # noqa: E402
+from .pipes import stacks_on_signal, without_broken_pipe  # noqa: E402
 
 
 EXAMPLES = {   # verb -> what its --help shows under "examples"
@@ -151,6 +165,8 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    if signal.getsignal(signal.SIGINT) is _exit_130:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     stacks_on_signal()
     return without_broken_pipe(lambda: _main(argv))
 
@@ -159,6 +175,12 @@ def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ['replay']:   # the replay executable's own arguments, --help included
         from .nodes.replay import run as replay
+        if not {'-h', '--help'} & set(argv):
+            from .preflight import check_ros_environment
+            try:
+                check_ros_environment()
+            except ConfigError as exc:
+                return _error(str(exc), 2)
         return replay(['replay', *argv[1:]])
     if '--window' in argv[:-1] and argv[argv.index('--window') + 1].startswith('-'):   # argparse: an option
         i = argv.index('--window')
@@ -168,14 +190,38 @@ def _main(argv: Sequence[str] | None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, BagError, BagExistsError) as exc:   # bad input: one line, exit 2
-        print(f'drill-twin: error: {exc}', file=sys.stderr)
-        return 2
+    except (ConfigError, BagError) as exc:   # bad input: one line, exit 2
+        return _error(str(exc), 2)
     except NonFiniteStateError as exc:
-        print(f'drill-twin: error: {exc}', file=sys.stderr)
-        return 1
+        return _error(str(exc), 1)
     except KeyboardInterrupt:
         return 130
+    except OSError as exc:   # the system refused a file (read-only, full, missing): the environment, exit 2
+        where = f'{exc.filename}: ' if exc.filename else ''
+        return _error(f'{where}{exc.strerror or exc}', 2)
+    except Exception as exc:   # a bug: its traceback into a log file, one line here
+        return _error(f'internal error ({type(exc).__name__}: {exc}); the traceback is in {_crash_log()}; '
+                      'please report it', 1)
+
+
+def _error(text: str, code: int) -> int:
+    print('drill-twin: error: ' + ' '.join(text.split()), file=sys.stderr)
+    return code
+
+
+def _crash_log() -> str:
+    """Write the traceback being handled to a file of its own; its path."""
+    import tempfile
+    import traceback
+    try:
+        from .core.cache import cache_dir
+        folder = str(cache_dir('errors'))
+    except OSError:
+        folder = tempfile.gettempdir()
+    fd, path = tempfile.mkstemp(prefix='drill-twin-', suffix='.log', dir=folder)
+    with os.fdopen(fd, 'w') as f:
+        f.write(' '.join(sys.argv) + '\n' + traceback.format_exc())
+    return path
 
 
 if __name__ == '__main__':

@@ -19,7 +19,6 @@ Both are checked completely (unknown keys, types, ranges) before anything starts
 from __future__ import annotations
 
 import difflib
-import math
 import re
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -28,6 +27,7 @@ from typing import Any, Iterable, Mapping
 from .params import (CompensatorParams, ControllerParams, DriveParams, DrillstringParams, FrictionParams,
                      InitialState, NoiseParams, ObserverParams, ParameterError, SetpointParams, StartGateParams,
                      TimingParams, from_mapping)
+from .spec import finite_number
 from .twin import TwinConfig
 from .yaml_file import read_yaml
 from .string_file import StringFileError
@@ -159,9 +159,8 @@ def load_scenario(path: Path) -> Scenario:
     if 'duration_s' not in s:
         raise ConfigError(f'{where}duration_s is missing (simulated seconds, > 0)')
     duration = s['duration_s']
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
-            or not 0 < duration <= 1e7:
-        raise ConfigError(f'{where}duration_s={duration!r} must be a number in (0, 1e7] [s]')
+    if not finite_number(duration) or not 0 < duration <= 1e7:
+        raise ConfigError(f'{where}duration_s={str(duration)[:40]} must be a number in (0, 1e7] [s]')
     model = s.get('plant_model', 'two_inertia')
     if model not in PLANT_MODELS:
         raise ConfigError(f"{where}plant_model={model!r} is not allowed (expected one of: {', '.join(PLANT_MODELS)})")

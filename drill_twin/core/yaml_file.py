@@ -1,21 +1,29 @@
-"""Reading a YAML input file, with one-line errors of the caller's kind."""
+"""Reading a YAML input file (scenario, parameter file, study spec, string and well description),
+with one-line errors of the caller's kind: no regular file, too large, unreadable, not text, or not
+YAML as :mod:`drill_twin.core.yaml_io` reads it (duplicate keys, alias bombs, the line named)."""
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import yaml
+from .yaml_io import YamlError, load_yaml
+
+MAX_FILE_BYTES = 16 * 1024 * 1024   # an input file of the twin is far smaller
 
 
 def read_yaml(path: str | Path, error: type[Exception]) -> Any:
-    """The parsed content of ``path``; raises ``error`` (one line naming the file) if it cannot be read."""
+    """The parsed content of ``path``; raises ``error`` (one line naming the file) if it cannot be used."""
     try:
+        if Path(path).exists() and not Path(path).is_file():
+            raise error(f'{path}: not a regular file (a directory, FIFO or device; expected a YAML file)')
+        if Path(path).stat().st_size > MAX_FILE_BYTES:
+            raise error(f'{path}: larger than {MAX_FILE_BYTES // 2**20} MiB (expected a YAML file)')
         text = Path(path).read_text()
     except OSError as exc:
         raise error(f'{path}: cannot read ({exc.strerror})') from None
     except UnicodeDecodeError:
         raise error(f'{path}: not a text file (expected YAML)') from None
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise error(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
+        return load_yaml(text)
+    except YamlError as exc:
+        raise error(f'{path}: not valid YAML ({exc})') from None
