@@ -50,3 +50,11 @@ def test_timing_stamps_are_exact_integers():
     t = TimingParams(rate_hz=100.0, duration_s=60.0)
     assert (t.period_ns, t.steps) == (10_000_000, 6000)
     assert TimingParams(rate_hz=1000.0, duration_s=0.5).steps == 500
+
+
+@pytest.mark.parametrize('name', ['kp', 'ki'])
+def test_a_gain_of_1e308_is_refused_naming_its_range(name):
+    from drill_twin.core.params import validate_value
+    with pytest.raises(ParameterError, match=name):
+        validate_value(ControllerParams, name, 1e308)   # it overflowed the command at runtime
+    validate_value(ControllerParams, name, 1e6)

@@ -18,8 +18,10 @@ class ControllerParams:
     mode: str = param('pi', '-', "'pi': the paper's T2 = C2 Omega_ref + u on the true Omega1; 'open_loop': "
                       "T2 = C2 Omega_ref (paper Fig. 5); 'soft_torque', 'z_torque', 'lqr': surface-only laws",
                       'seed, Sections 4-5; surface-only laws: design', choices=CONTROLLER_MODES, runtime=True)
-    kp: float = param(2.0, 'N m s/rad', 'k_p: proportional gain', 'seed, Section 5', min=0.0, runtime=True)
-    ki: float = param(9.0, 'N m/rad', 'k_i: integral gain', 'seed, Section 5', min=0.0, runtime=True)
+    kp: float = param(2.0, 'N m s/rad', 'k_p: proportional gain (at most 1e6: 1 rad/s of error would then ask 70x '
+                      "the drive's 14.4 kN m)", 'seed, Section 5', min=0.0, max=1e6, runtime=True)
+    ki: float = param(9.0, 'N m/rad', 'k_i: integral gain (at most 1e6)', 'seed, Section 5', min=0.0, max=1e6,
+                      runtime=True)
     c2_feedforward: float = param(425.0, 'N m s/rad', 'C2 used in the feedforward C2 Omega_ref of Eq. (3)',
                                   PAPER, min=0.0, runtime=True)
     error_sign: str = param('reference_minus_measured', '-',
