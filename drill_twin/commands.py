@@ -83,7 +83,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f'  wall time        {result.wall_s:.2f} s in all; the loop ran at {result.real_time_factor:.1f}x '
           'real time (start-up excluded)')
     _write_csv(run_dir / 'joint_states.csv', result.samples, records)
-    return result.exit_code
+    return run_exit_code(result.exit_code, bag_dir)
+
+
+EXIT_INCOMPLETE_BAG = 4   # the run is done, but its recording lacks steps (realtime; named in the bag's metadata)
+
+
+def run_exit_code(code: int, bag_dir: Path | None) -> int:
+    """A finished run's exit code: EXIT_INCOMPLETE_BAG (with a warning naming them) when its bag lacks steps
+    (realtime may lose steps by design: the run is done, its recording is not whole)."""
+    if code != 0 or bag_dir is None:
+        return code
+    from .analysis.gaps import recorded_missing
+    missing = recorded_missing(bag_dir)
+    if missing:
+        print(f"  warning: the bag lacks steps ({', '.join(f'{t}: {n}' for t, n in sorted(missing.items()))}; "
+              f'named in {bag_dir}/metadata.yaml): exit code {EXIT_INCOMPLETE_BAG}', file=sys.stderr)
+        return EXIT_INCOMPLETE_BAG
+    return code
 
 
 def check_log_dir(run_dir: Path) -> Path:

@@ -7,6 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+import yaml
 
 from conftest import BIN
 from drill_twin.bag.writer import BagWriter
@@ -244,3 +245,18 @@ def test_redrive_refuses_a_realtime_bag_up_front(tmp_path):
     r = subprocess.run([str(BIN / 'drill-twin'), 'redrive', str(bag), '--bag-dir', str(tmp_path / 'out'),
                         '--log-dir', str(tmp_path / 'log')], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and 'a realtime run' in r.stderr and 'Traceback' not in r.stderr, r.stderr
+
+
+def test_a_finished_run_whose_bag_lacks_steps_exits_4_naming_them(tmp_path, capsys):
+    """Realtime may lose steps (the recorder names them in metadata.yaml): `run` then exits 4, not 0."""
+    from drill_twin.commands import EXIT_INCOMPLETE_BAG, run_exit_code
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    missing = "'/drill/joint_states': 12\n'/drill/clock': 0\n"
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump({'rosbag2_bagfile_information': {
+        'custom_data': {'drill_twin.missing_steps': missing}}}))
+    assert run_exit_code(0, bag) == EXIT_INCOMPLETE_BAG == 4
+    assert '/drill/joint_states: 12' in capsys.readouterr().err
+    assert run_exit_code(1, bag) == 1 and run_exit_code(0, None) == 0
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump({'rosbag2_bagfile_information': {'custom_data': {}}}))
+    assert run_exit_code(0, bag) == 0
