@@ -101,3 +101,16 @@ def test_redrive_refuses_a_bag_without_parameter_snapshot(bag):
     """A bag without drill_twin's parameter snapshot (e.g. from `ros2 bag record`) is refused rather
     than re-driven with default parameters."""
     assert_one_line_error(cli('redrive', str(bag)), bag / 'metadata.yaml', 'no parameter snapshot', 'repair')
+
+
+def test_a_lone_mcap_file_gives_its_parameter_snapshot_from_inside_it(tmp_path):
+    """Without metadata.yaml beside it, a drill_twin MCAP file still holds the run's parameters (the copy
+    of the metadata the writer puts inside it), so it can be re-driven."""
+    from drill_twin.bag.snapshot import parameter_snapshot
+    r = cli('monolithic', 'paper_pi_compensation', '--bag', str(tmp_path / 'b'))
+    assert r.returncode == 0, r.stderr
+    with_metadata = parameter_snapshot(tmp_path / 'b')
+    assert with_metadata['/drill/controller']['kp'] == 2.0
+    (tmp_path / 'b' / 'metadata.yaml').unlink()
+    (mcap,) = (tmp_path / 'b').glob('*.mcap')
+    assert parameter_snapshot(mcap) == with_metadata

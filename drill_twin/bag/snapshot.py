@@ -1,5 +1,6 @@
 """The parameter snapshot of a recorded run: every node's parameters, from the bag's metadata.yaml
-(``custom_data: drill_twin.parameters``, written by the recorder; ``repair`` restores it)."""
+(``custom_data: drill_twin.parameters``, written by the recorder; ``repair`` restores it), or for a lone
+MCAP file from the copy of that metadata inside it."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,7 +16,11 @@ def parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
     raises BagError when the bag has none."""
     meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
     try:
-        info = load_yaml(meta.read_text())['rosbag2_bagfile_information']
+        if meta.exists():
+            info = load_yaml(meta.read_text())['rosbag2_bagfile_information']
+        else:   # a lone MCAP file (or a bag without metadata.yaml): the copy the writer put inside it
+            meta = bag if bag.is_file() else min(bag.glob('*.mcap'), default=meta)
+            info = _metadata_in_mcap(meta)
         text = (info.get('custom_data') or {}).get('drill_twin.parameters', '')
         snapshot = {n: v.get('ros__parameters', {}) for n, v in (load_yaml(text) or {}).items()}
     except (OSError, UnicodeDecodeError, YamlError, KeyError, TypeError, AttributeError) as exc:
@@ -24,3 +29,17 @@ def parameter_snapshot(bag: Path) -> dict[str, dict[str, Any]]:
         raise BagError(f"{meta}: no parameter snapshot (custom_data 'drill_twin.parameters'); a bag recorded by "
                        'drill_twin holds one, and `drill-twin repair` restores it from the MCAP file')
     return snapshot
+
+
+def _metadata_in_mcap(path: Path) -> dict[str, Any]:
+    """The rosbag2 metadata the writer stores in an MCAP file's own ``rosbag2`` metadata record."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    try:
+        with open(path, 'rb') as stream:
+            for record in make_reader(stream).iter_metadata():
+                if record.name == 'rosbag2':
+                    return load_yaml(record.metadata['serialized_metadata'])
+    except (McapError, ValueError, EOFError) as exc:
+        raise OSError(f'{path}: {exc}') from None
+    raise KeyError('rosbag2')
