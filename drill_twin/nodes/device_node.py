@@ -69,7 +69,7 @@ class DeviceNode(TwinNode):
             if self.is_clock_source else 0
         self.clock_pub = self.create_publisher(Clock, CLOCK, self.qos) \
             if self.is_clock_source and self.lockstep else None
-        # realtime, an input dead: a device without a safe state (fallback) publishes nothing, except the
+        # realtime, an input dead: a device without a safe state (safe_state) publishes nothing, except the
         # clock source, whose samples are everyone's time base (silent, it would strand a restarted peer's
         # stamps outside its window for good); it runs on the held input
         self.fail_silent = not self.lockstep and device.safe_state is None and not self.is_clock_source
