@@ -146,7 +146,7 @@ def measure(scenario_name: str = 'surface_lqr_realtime', duration_s: float = 40.
         raise RuntimeError(f'the flooded run failed: {result.messages}')
     ref = run_monolithic(twin_config(with_timing(records, clock_mode='lockstep')))
     steps = result.samples[:, 0].astype(int)
-    got = result.samples[:, 4]   # joint_states: phi2, phi1, omega2, omega1, ...
+    got = result.samples[:, 1 + TWIN.carrier('omega1').signals.index('omega1')]   # rows: step, then the topic's signals
     dev = np.abs(got - ref.omega1[steps])
     begin = flood.flood_began_at_step
     end = begin + round(flood_for_s * 1e9 / PERIOD_NS)

@@ -23,6 +23,9 @@ from pathlib import Path
 import yaml
 
 from .core.wiring import TWIN
+from .launcher import node_command
+
+NAMESPACE = 'drill'
 
 STOP_S = 2.5
 
@@ -32,11 +35,6 @@ class Recovery:
     fault: str
     seconds: float | None    # None: not back within settle_s
     worst_rad_s: float       # the bit speed's farthest excursion from the band during and after the fault
-
-
-def _executable(name: str) -> list[str]:
-    exe = Path(sys.executable).with_name(name)
-    return [str(exe)] if exe.exists() else [sys.executable, '-m', 'drill_twin.nodes.entry', name]
 
 
 class Probe(threading.Thread):
@@ -55,12 +53,17 @@ class Probe(threading.Thread):
         context = rclpy.Context()
         rclpy.init(context=context)
         node = rclpy.create_node('recovery_probe', context=context)
-        def on_joint_states(m) -> None:   # the twin's samples only: the flood's garbage is on this topic too
-            if list(m.name) == ['rotary_table', 'bit'] and len(m.velocity) == 2 and abs(m.velocity[1]) < 1e3 \
-                    and abs(m.header.stamp.sec - time.time()) < 5.0:
-                self.samples.append((time.monotonic(), m.velocity[1]))
+        topic = TWIN.carrier('omega1')
+        field, joint = topic.slot('omega1')
+        joints, at = list(topic.joints), topic.joints.index(joint)
 
-        node.create_subscription(JointState, '/drill/joint_states', on_joint_states, qos.OBSERVER)
+        def on_joint_states(m) -> None:   # the twin's samples only: the flood's garbage is on this topic too
+            values = getattr(m, field)
+            if list(m.name) == joints and len(values) == len(joints) and abs(values[at]) < 1e3 \
+                    and abs(m.header.stamp.sec - time.time()) < 5.0:
+                self.samples.append((time.monotonic(), values[at]))
+
+        node.create_subscription(JointState, f'/{NAMESPACE}/{topic.name}', on_joint_states, qos.OBSERVER)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         while not self.stop.is_set():
@@ -105,7 +108,7 @@ def measure(scenario_name: str, margin: float = 0.2, hold_s: float = 5.0, settle
 
         def start(name: str) -> subprocess.Popen:
             with open(logs / f'{name}.log', 'a') as log:
-                return subprocess.Popen([*_executable(name), '--ros-args', '--params-file', str(params)],
+                return subprocess.Popen(node_command(name, params, NAMESPACE),
                                         stdout=log, stderr=subprocess.STDOUT)
         procs = {n: start(n) for n in TWIN.names}
         probe = Probe()
