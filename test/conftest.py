@@ -28,6 +28,19 @@ SLOW = ('test_report_claims.py::', 'test_integrator.py::test_integrator_tracks_r
         'test_adding_a_device.py::test_monolithic_loop_runs_the_new_device', 'test_linearize.py::')
 
 
+# Tests whose verdict depends on the wall clock (realtime runs, pauses, kills, stops, time-outs): with two
+# pytest-xdist workers they run one after another on one worker (an xdist group), each beside at most one
+# other test, never beside another of them (two side by side failed realtime and recorder timing tests,
+# 2026-12-17). A node id, or a prefix of one.
+TIMED = ('test_hostile.py::', 'test_processes.py::', 'test_realtime_time.py::', 'test_realtime_priority.py::',
+         'test_across_hosts.py::', 'test_interrupts.py::', 'test_node_exit.py::',
+         'test_plain_node_controller.py::test_the_plain_node_in_realtime',
+         'test_beyond_paper.py::test_lqr_on_the_observer_in_realtime',
+         'test_next_step.py::test_a_realtime_run', 'test_benchmark_parts.py::test_a_realtime_run',
+         'test_bag.py::test_killed_recorder', 'test_analyze_cli.py::test_a_run_stamped_with_ros_time',
+         'test_replay.py::', 'test_soak.py::')
+
+
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line('markers', 'live: starts ROS nodes, DDS participants or other processes '
                                        '(marked by conftest; deselect with -m "not live")')
@@ -69,6 +82,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.live)
         elif item.nodeid.removeprefix('test/').startswith(SLOW):
             item.add_marker(pytest.mark.slow)
+        if item.nodeid.removeprefix('test/').startswith(TIMED):
+            item.add_marker(pytest.mark.xdist_group('timed'))
 
 
 def domain_span() -> tuple[int, int]:
@@ -142,3 +157,23 @@ def no_leftover_processes(request):
         except ProcessLookupError:
             pass
     assert not left, f'processes left running by the test: {left}'
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """With DRILL_TWIN_TEST_CPU=FILE, each test's CPU seconds (this process and the children it waited
+    for) and wall seconds, a line each, appended to FILE: where the suite's time goes."""
+    path = os.environ.get('DRILL_TWIN_TEST_CPU')
+    if not path:
+        yield
+        return
+    import resource
+    import time
+
+    def cpu() -> float:
+        own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    start_cpu, start = cpu(), time.monotonic()
+    yield
+    with open(path, 'a') as out:
+        out.write(f'{cpu() - start_cpu:.2f} {time.monotonic() - start:.2f} {item.nodeid}\n')

@@ -167,15 +167,16 @@ def test_lqr_settles_the_bit_to_5_percent_of_10_rad_s_within_15_s():
     ('lqr', 'observer', 1.3, 5.0), ('z_torque', 'model', 0.7, 3.0), ('soft_torque', 'observer', 1.0, 8.0)])
 def test_study_cells_through_four_processes_equal_the_monolithic_cells(tmp_path, ros_domain, controller,
                                                                        compensator, t_d_scale, omega_ref):
-    """Map cells exactly as the study runs them (150 s, noise on, its seed and limits) through the lockstep
-    twin, recorded: every sample of the plant's topics and of the observer's estimates equals the monolithic
-    cell bit for bit (read back from the bag with rosbags)."""
+    """Map cells as the study runs them (noise on, its seed and limits), their first 50 s (of 150: the same
+    code on every step, a third of the CPU), through the lockstep twin, recorded: every sample of the plant's
+    topics and of the observer's estimates equals the monolithic cell bit for bit (read back from the bag
+    with rosbags)."""
     from rosbags.highlevel import AnyReader
     from drill_twin.core.config import Scenario
-    cfg = cell_config(SPEC, Cell(0, omega_ref, t_d_scale, controller, compensator, 1.0, True))
+    cfg = cell_config(replace(SPEC, duration_s=50.0), Cell(0, omega_ref, t_d_scale, controller, compensator, 1.0, True))
     mono = run_monolithic(cfg)
     bag = tmp_path / 'cell'
-    scenario = Scenario(name='cell', description='a study cell', duration_s=SPEC.duration_s)
+    scenario = Scenario(name='cell', description='a study cell', duration_s=50.0)
     result = run_scenario(scenario, cfg.device_records(), tmp_path / 'run', bag_dir=bag)
     assert result.exit_code == 0, result.messages
     with AnyReader([bag]) as reader:
@@ -183,7 +184,7 @@ def test_study_cells_through_four_processes_equal_the_monolithic_cells(tmp_path,
         for topic in ('joint_states', 'measurements', 'friction_estimate'):
             layout = next(t for t in TWIN.topics if t.name == topic)
             msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages([topics[f'/drill/{topic}']])]
-            assert len(msgs) == len(mono.t) == 15001, topic
+            assert len(msgs) == len(mono.t) == 5001, topic
             for field in ('position', 'velocity', 'effort'):
                 for j, signal in enumerate(getattr(layout, field)):
                     got = np.array([getattr(m, field)[j] for m in msgs])

@@ -48,7 +48,8 @@ def test_run_with_set_twice_records_a_second_numbered_run_and_keeps_the_first(tm
     assert 'lockstep clock (the default for scenario files)' in first.stdout
     assert re.search(r'\d+\.\dx real time, about \d+ s left', first.stdout), first.stdout   # progress with an ETA
     kept = tree(tmp_path / 'bags' / 'short')
-    second = cli(['run', 'short.yaml', '--set', 'controller.kp=40', '--quiet'], tmp_path)
+    # numbering and --overwrite are the launcher's: the next two runs composed in one process (cheaper)
+    second = cli(['run', 'short.yaml', '--set', 'controller.kp=40', '--quiet', '--one-process'], tmp_path)
     assert second.returncode == 0, second.stderr
     assert 'bags/short/ exists: this run is short-2 (--overwrite replaces the old one)' in second.stdout
     assert tree(tmp_path / 'bags' / 'short') == kept
@@ -57,7 +58,7 @@ def test_run_with_set_twice_records_a_second_numbered_run_and_keeps_the_first(tm
         df = drill_twin.load(tmp_path / 'bags' / name)
         assert df.attrs['parameters']['controller']['kp'] == 40.0
         assert df.attrs['parameters']['plant']['clock_mode'] == 'lockstep'
-    again = cli(['run', 'short.yaml', '--overwrite', '--quiet'], tmp_path)   # replaces short, kp back to 2
+    again = cli(['run', 'short.yaml', '--overwrite', '--quiet', '--one-process'], tmp_path)   # replaces short, kp 2
     assert again.returncode == 0, again.stderr
     assert drill_twin.load(tmp_path / 'bags' / 'short').attrs['parameters']['controller']['kp'] == 2.0
     assert sorted(p.name for p in (tmp_path / 'bags').iterdir()) == ['short', 'short-2']
@@ -133,7 +134,8 @@ def test_paper_ends_with_the_analysis_of_its_runs_and_a_hint_that_works_as_print
         done = cli(command[1:], tmp_path)
         assert done.returncode == 0, (command, done.stderr)
     assert (tmp_path / 'results' / 'kp40' / 'compare_bit_speed.pdf').read_bytes()[:5] == b'%PDF-'
-    again = cli(['paper', '--quiet'], tmp_path, timeout=600)   # the earlier runs stay; these are numbered
+    # the earlier runs stay; these are numbered (composed in one process: the same runs, bit for bit, and cheaper)
+    again = cli(['paper', '--quiet', '--one-process'], tmp_path, timeout=600)
     assert again.returncode == 0, again.stderr
     assert {p.name for p in (tmp_path / 'bags').iterdir()} == {'paper_pi_compensation', 'paper_open_loop', 'kp40',
                                                                'paper_pi_compensation-2', 'paper_open_loop-2'}

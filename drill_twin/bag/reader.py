@@ -17,6 +17,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from .writer import BagContents, FileInfo, TopicInfo  # noqa: F401  (re-exported for repair)
+from .errors import BagError  # noqa: F401  (defined there, for the CLI; everything imports it from here)
 
 MAGIC = b'\x89MCAP0\r\n'
 KNOWN_TYPES = ('sensor_msgs/msg/JointState', 'std_msgs/msg/Float64', 'rosgraph_msgs/msg/Clock',
@@ -25,10 +26,6 @@ KNOWN_TYPES = ('sensor_msgs/msg/JointState', 'std_msgs/msg/Float64', 'rosgraph_m
 
 # what the mcap reader raises on damaged input
 READ_ERRORS = (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error, zlib.error)
-
-
-class BagError(ValueError):
-    """A file or directory that cannot be read as a bag; the message says which and why."""
 
 
 @dataclass(frozen=True)

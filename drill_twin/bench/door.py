@@ -7,7 +7,7 @@ import time
 from collections import Counter
 from typing import Any
 
-from ..core.wiring import TWIN
+from ..core.wiring import FIELDS, TWIN
 from ..interface.door import Door
 from ..interface.wire import encode_joint_state
 
@@ -24,7 +24,7 @@ def garbage(topic: Any, k: int, now_ns: int | None = None) -> list[tuple[str, by
     n, joints = len(topic.joints), list(topic.joints)
 
     def fields(v: float) -> list[list[float]]:
-        return [[v] * n if getattr(topic, f) else [] for f in ('position', 'velocity', 'effort')]
+        return [[v] * n if getattr(topic, f) else [] for f in FIELDS]
     return [('NaN', encode_joint_state(sec, nsec, '', joints, *fields(float('nan')))),
             ('-inf', encode_joint_state(sec, nsec, '', joints, *fields(float('-inf')))),
             ('mis-sized', encode_joint_state(sec, nsec, '', [*joints, 'extra'], [1.0], [2.0], [3.0])),

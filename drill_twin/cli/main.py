@@ -18,10 +18,11 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import signal
 import sys
-from typing import Sequence
+from typing import Callable, Sequence
 
 
 def _exit_130(_signum: int, _frame: object) -> None:
@@ -36,15 +37,31 @@ if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     except ValueError:   # imported outside the main thread
         pass
 
-from ..bag.reader import BagError  # noqa: E402
-from .commands import (cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_devices, cmd_export,  # noqa: E402
-                       cmd_redrive, cmd_repair, cmd_report)
-from .run_verbs import cmd_monolithic, cmd_paper, cmd_run  # noqa: E402
-from ..core.config import ConfigError  # noqa: E402
-from .listing import cmd_info, cmd_scenarios  # noqa: E402
-from ..core.twin import NonFiniteStateError  # noqa: E402
+from ..bag.errors import BagError  # noqa: E402
+from ..core.errors import ConfigError, NonFiniteStateError  # noqa: E402
 from ..host.pipes import stacks_on_signal, without_broken_pipe  # noqa: E402
 from ..core.wiring import NAMESPACE  # noqa: E402
+
+
+def verb(module: str, name: str) -> Callable[[argparse.Namespace], int]:
+    """The verb ``name`` of ``module`` (relative to this package), imported when it runs: building the
+    parser, and so ``--help``, loads no model, bag or plotting code."""
+    def run(args: argparse.Namespace) -> int:
+        return getattr(importlib.import_module(module, __package__), name)(args)
+    run.__name__ = run.__qualname__ = name
+    return run
+
+
+cmd_run, cmd_paper, cmd_monolithic = (verb('.run_verbs', n) for n in ('cmd_run', 'cmd_paper', 'cmd_monolithic'))
+cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_devices, cmd_export, cmd_redrive, cmd_repair, cmd_report = (
+    verb('.commands', n) for n in ('cmd_analyze', 'cmd_benchmark', 'cmd_soak', 'cmd_compare', 'cmd_devices',
+                                   'cmd_export', 'cmd_redrive', 'cmd_repair', 'cmd_report'))
+cmd_info, cmd_scenarios = verb('.listing', 'cmd_info'), verb('.listing', 'cmd_scenarios')
+# Verbs that step no model in this process (they start node processes, or read bags): their kernels run as
+# plain Python, the same source and numbers, so this process never loads numba (about 0.3-1 s of CPU at
+# start-up). The others (monolithic, study, score, report, benchmark) compile them.
+PLAIN_KERNEL_VERBS = frozenset({'run', 'paper', 'analyze', 'compare', 'export', 'repair', 'info', 'scenarios',
+                                'devices', 'redrive', 'soak'})
 
 
 EXAMPLES = {   # verb -> what its --help shows under "examples"
@@ -250,6 +267,8 @@ def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     _complete(parser)
     args = parser.parse_args(argv)
+    from ..core.jit import KERNELS
+    KERNELS.choose(args.command not in PLAIN_KERNEL_VERBS, strict=False)   # called in a session: as built
     try:
         return args.func(args)
     except (ConfigError, BagError) as exc:   # bad input: one line, exit 2

@@ -26,7 +26,7 @@ from .observer import ObserverParams, design, gains_vector, kalman_step
 from .plant import SPEED_BOUND, TORQUE_BOUND, DrillstringParams
 from .spec import param
 
-COMPENSATOR_MODES = ('off', 'model', 'observer')
+from .modes import COMPENSATOR_MODES  # noqa: E402,F401  (defined there, for the CLI)
 
 
 @dataclass(frozen=True)

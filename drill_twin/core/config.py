@@ -35,6 +35,7 @@ from .string_equivalent import two_inertia_equivalent
 from .string_plant import StringPlantParams, string_of
 from .plugins import DeviceChoice, PluginError, plugged
 from .wiring import NAMESPACE, PLANT_MODELS, TWIN, Wiring
+from .errors import ConfigError  # noqa: F401  (defined there, for the CLI; everything imports it from here)
 
 
 def node_records(wiring: Wiring = TWIN) -> dict[str, tuple[type, ...]]:
@@ -48,10 +49,6 @@ def node_records(wiring: Wiring = TWIN) -> dict[str, tuple[type, ...]]:
 NODE_RECORDS: dict[str, tuple[type, ...]] = node_records(TWIN)
 NODES = tuple(NODE_RECORDS)
 NAME = re.compile(r'[A-Za-z0-9_.-]{1,100}')   # a scenario (run, bag) name: one path component
-
-
-class ConfigError(ValueError):
-    """A parameter or scenario file that cannot be used; the message names the file and the problem."""
 
 
 def _field_names(classes: tuple[type, ...]) -> set[str]:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from .spec import PAPER, ParameterError, param
 
-CONTROLLER_MODES = ('pi', 'open_loop', 'soft_torque', 'z_torque', 'lqr')
+from .modes import CONTROLLER_MODES  # noqa: E402,F401  (defined there, for the CLI)
 ERROR_SIGNS = ('reference_minus_measured', 'paper')
 FAIR = "paper: none (studies: the same for every mode, drill_twin.study.cells.FAIR)"
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
+from .errors import NonFiniteStateError  # noqa: F401  (defined there, for the CLI)
 
 Records = Mapping[type, Any]
 
@@ -103,10 +104,6 @@ def reference(device: Device) -> str | None:
     module = sys.modules.get(getattr(device.update, '__module__', ''))
     name = next((k for k, v in vars(module).items() if v is device), None) if module is not None else None
     return f'{module.__name__}:{name}' if name is not None else None
-
-
-class NonFiniteStateError(RuntimeError):
-    """A device's state became NaN or infinite (or its integrator gave up)."""
 
 
 class DeviceState:

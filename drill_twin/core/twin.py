@@ -24,7 +24,7 @@ ROS nodes execute exactly these updates through the same device kernels; the tes
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -130,8 +130,10 @@ def run_monolithic(config: TwinConfig | Mapping[str, Mapping[type, Any]], steps:
     return Trajectory(out, ('t', *wiring.signals))
 
 
-def warm_up(wiring: Wiring = TWIN) -> None:
-    """Load (or compile) every device kernel now, so that no step pays for it later (numba: ~0.1-0.5 s)."""
+def warm_up(wiring: Wiring = TWIN, names: Sequence[str] | None = None) -> None:
+    """Load (or compile) the kernels of the devices ``names`` (default: every device) now, so that no step
+    pays for it later (numba: ~0.1-0.5 s)."""
     records = TwinConfig().device_records(wiring)
-    for name, device in wiring.devices.items():
+    for name in wiring.names if names is None else names:
+        device = wiring.devices[name]
         device.instance(records[name], 0.01).step(0.0, np.zeros(len(device.inputs)))

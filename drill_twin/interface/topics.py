@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..core.wiring import PLANT_MODELS, TWIN, Topic, Wiring
+from ..core.wiring import FIELDS, PLANT_MODELS, TWIN, Topic, Wiring
 from .wire import JointStateLayout, WireError, decode_joint_state
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -46,25 +46,26 @@ class Decoder:
         self.layout = layout(topic)
         self.index = [2 + topic.signals.index(s) for s in self.signals]
         self.everything = self.signals == topic.signals
+        self.slots = [topic.slot(s) for s in self.signals]   # (field, joint) of each signal
 
     def __call__(self, data: bytes) -> tuple:
         fast = self.layout.decode(data)
         if fast is not None:
             return fast if self.everything else (fast[0], fast[1], *[fast[i] for i in self.index])
         msg = decode_joint_state(data)
-        for field in ('position', 'velocity', 'effort'):
-            if len(getattr(msg, field)) not in (0, len(msg.name)):
-                raise WireError(f'{len(getattr(msg, field))} {field} values for {len(msg.name)} joints '
-                                f'{list(msg.name)} (expected none or one per joint)')
+        n = len(msg.name)
+        for field, carried in zip(FIELDS, msg[4:]):
+            if len(carried) not in (0, n):
+                raise WireError('%d %s values for %d joints %r (expected none or one per joint)',
+                                len(carried), field, n, msg.name)
         values = []
-        for s in self.signals:
-            field, joint = self.topic.slot(s)
+        for field, joint in self.slots:
             carried = getattr(msg, field)
             try:
                 values.append(carried[msg.name.index(joint)])
             except (ValueError, IndexError):
-                raise WireError(f'no {field} for joint {joint!r} (joints {list(msg.name)}, '
-                                f'{len(carried)} {field} values)') from None
+                raise WireError('no %s for joint %r (joints %r, %d %s values)',
+                                field, joint, msg.name, len(carried), field) from None
         return (msg.sec, msg.nanosec, *values)
 
 

@@ -10,17 +10,25 @@ from __future__ import annotations
 
 import operator
 import struct
-from dataclasses import dataclass
+from typing import NamedTuple
 
 ENCAPSULATION = b'\x00\x01\x00\x00'  # CDR_LE, options 0
 
 
 class WireError(ValueError):
-    """Bytes that are not a well-formed CDR JointState."""
+    """Bytes that are not a well-formed CDR JointState. Its text (``problem % args``) is made only when
+    it is read: a flood of garbage raises it by the thousand, and the door logs a few."""
+
+    def __init__(self, problem: str, *args: object) -> None:
+        super().__init__(problem, *args)
+        self.problem, self.details = problem, args
+
+    def __str__(self) -> str:
+        return self.problem % self.details if self.details else self.problem
 
 
-@dataclass(frozen=True)
-class JointSample:
+class JointSample(NamedTuple):
+    """One decoded JointState (a tuple: built in C, for the same reason)."""
     sec: int
     nanosec: int
     frame_id: str
@@ -159,42 +167,42 @@ def decode_joint_state(data: bytes | memoryview) -> JointSample:
     if end < 4 or data[1] != 0x01:
         raise WireError('not little-endian CDR (bad encapsulation header)')
     if end < 12:
-        raise WireError(f'truncated at byte 4 of {end}')
+        raise WireError('truncated at byte 4 of %d', end)
     sec, nanosec = _STAMP.unpack_from(data, 4)
     pos, strings, want, counted = 12, [], 1, False   # the frame id, then the names
     while len(strings) < want:
         pos += -pos & 3
         if pos + 4 > end:
-            raise WireError(f'truncated at byte {pos} of {end}')
+            raise WireError('truncated at byte %d of %d', pos, end)
         (n,) = _U32.unpack_from(data, pos)
         pos += 4
         if n == 0 or pos + n > end:
-            raise WireError(f'bad string length {n} at byte {pos - 4}')
+            raise WireError('bad string length %d at byte %d', n, pos - 4)
         strings.append(data[pos:pos + n - 1].decode('utf-8', errors='replace'))
         pos += n
         if not counted:
             counted = True
             pos += -pos & 3
             if pos + 4 > end:
-                raise WireError(f'truncated at byte {pos} of {end}')
+                raise WireError('truncated at byte %d of %d', pos, end)
             (count,) = _U32.unpack_from(data, pos)
             pos += 4
             if count > end - 4:
-                raise WireError(f'bad name count {count}')
+                raise WireError('bad name count %d', count)
             want += count
     arrays = []
     for _ in range(3):
         pos += -pos & 3
         if pos + 4 > end:
-            raise WireError(f'truncated at byte {pos} of {end}')
+            raise WireError('truncated at byte %d of %d', pos, end)
         (c,) = _U32.unpack_from(data, pos)
         pos += 4
         if c * 8 > end - 4:
-            raise WireError(f'bad array length {c}')
+            raise WireError('bad array length %d', c)
         if c:
             pos += -(pos - 4) & 7
             if pos + 8 * c > end:
-                raise WireError(f'truncated at byte {pos} of {end}')
+                raise WireError('truncated at byte %d of %d', pos, end)
             arrays.append(struct.unpack_from(f'<{c}d', data, pos))
             pos += 8 * c
         else:

@@ -69,7 +69,8 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
         self.bus = intra_process_bus
         self._outside: list[OutsideListeners] = []
         self.gated: list[tuple[Any, int]] = []   # (publisher, twin subscribers): held until matched
-        warm_up(wiring)   # no kernel loading once the clock runs (the kernels of the devices that run)
+        if name in wiring.devices:   # no kernel loading once the clock runs: this node's device's kernels
+            warm_up(wiring, (name,))
         self.binding = ParameterBinding(self, [TimingParams, *records])
         recs = self.binding.load()   # raises ParameterError for a bad start-up value
         self.timing: TimingParams = recs[TimingParams]

@@ -8,18 +8,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ..core.config import ConfigError
-from ..core.paths import share_dir
-from ..core.plugins import installed
-from ..core.yaml_file import unknown_name
-from ..core.params import COMPENSATOR_MODES, CONTROLLER_MODES
-from ..host.outputs import StagedDir
-from ..study.command import run_study, where_to_run
-from ..study.runner import StudyInterrupted
-from ..study.score import SEEDS, run_seeds, score, scored_spec, summary
-from ..study.spec import load
-from ..analysis.style import figure_options
-from .scorecard import write_card
+from ..core.errors import ConfigError
+from ..core.modes import COMPENSATOR_MODES, CONTROLLER_MODES, SCORE_SEEDS
 
 STANDARD_MAP = 'studies/surface_control.yaml'
 
@@ -35,6 +25,16 @@ def _seeds(text: str) -> tuple[int, ...]:
 
 
 def cmd_score(args: argparse.Namespace) -> int:
+    from ..analysis.style import figure_options
+    from ..core.paths import share_dir
+    from ..core.plugins import installed
+    from ..core.yaml_file import unknown_name
+    from ..host.outputs import StagedDir
+    from ..study.command import run_study, where_to_run
+    from ..study.runner import StudyInterrupted
+    from ..study.score import run_seeds, score, scored_spec, summary
+    from ..study.spec import load
+    from .scorecard import write_card
     laws = (*CONTROLLER_MODES, *installed())
     unknown = unknown_name([args.law], laws, 'law')
     if unknown is not None:
@@ -75,7 +75,8 @@ def add_parser(sub: Any) -> None:
     s.add_argument('law', help=f"a controller mode ({', '.join(CONTROLLER_MODES)}) or an installed plugin")
     s.add_argument('--compensator', choices=COMPENSATOR_MODES, default='observer',
                    help='where the friction estimate comes from (default: observer, surface only)')
-    s.add_argument('--seeds', type=_seeds, default=SEEDS, help='noise seeds, comma separated (default: 1,2,3,4,5)')
+    s.add_argument('--seeds', type=_seeds, default=SCORE_SEEDS,
+                   help=f"noise seeds, comma separated (default: {','.join(map(str, SCORE_SEEDS))})")
     s.add_argument('--map', help=f'the study spec whose Omega_ref x T_d grid is the map (default: {STANDARD_MAP})')
     s.add_argument('--omega-ref', help='Omega_ref values [rad/s], comma separated, instead of the map\'s')
     s.add_argument('--out', help='output directory (default: results/score/<law>)')

@@ -7,22 +7,19 @@ import time
 from dataclasses import replace
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..core.config import ConfigError
-from .output import heat_maps, write_csv, write_parquet
-from ..host.outputs import StagedDir
-from ..host.preflight import check_workers
-from .runner import Bar, StudyInterrupted, check_scheduler, run_dask, run_local
-from .cells import cell_config
-from .spec import SpecError, StudySpec, load, parameter_axes
-from ..analysis.style import figure_options
-from ..host.preflight import parse_sets
+from ..core.errors import ConfigError
+
+if TYPE_CHECKING:
+    from .spec import StudySpec
+# the rest is imported where it is used: the CLI builds this verb's parser without loading the model
 
 
 def run_study(spec: StudySpec, scheduler: Any = None, workers: int | None = None,
               progress: bool = False) -> list[dict[str, Any]]:
     """Every cell's row, in cell order: on a Dask cluster when ``scheduler`` is given, else locally."""
+    from .runner import Bar, run_dask, run_local
     bar = Bar(spec.name) if progress else None
     cells = spec.cells()
     if scheduler is not None:
@@ -32,6 +29,8 @@ def run_study(spec: StudySpec, scheduler: Any = None, workers: int | None = None
 
 def where_to_run(workers: int | None, scheduler: str | None) -> int:
     """The local worker count (checked), and the scheduler's address checked if one is given."""
+    from ..host.preflight import check_workers
+    from .runner import check_scheduler
     count = check_workers(workers)
     if scheduler is not None:
         try:
@@ -59,6 +58,8 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
 def with_sets(spec: StudySpec, items: list[str]) -> StudySpec:
     """The spec with each --set device.param=value as a parameter axis of one value (replacing an axis of
     the same parameter)."""
+    from ..host.preflight import parse_sets
+    from .spec import parameter_axes
     sets = parse_sets(items)
     if not sets:
         return spec
@@ -70,6 +71,8 @@ def with_sets(spec: StudySpec, items: list[str]) -> StudySpec:
 def check_cells(spec: StudySpec) -> None:
     """Every cell's configuration built before any runs: a combination of axis values a record refuses as a
     whole (torque_min above torque_max) is a SpecError naming it, not a failed cell at the end."""
+    from .cells import cell_config
+    from .spec import SpecError
     seen = set()
     for cell in spec.cells():
         key = (cell.controller, cell.compensator, cell.parameters)
@@ -83,6 +86,11 @@ def check_cells(spec: StudySpec) -> None:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
+    from ..analysis.style import figure_options
+    from ..host.outputs import StagedDir
+    from .output import heat_maps, write_csv, write_parquet
+    from .runner import StudyInterrupted
+    from .spec import load
     spec = with_sets(load(Path(args.spec)), getattr(args, 'set', None) or [])
     check_cells(spec)
     out = Path(args.out or f'results/studies/{spec.name}')

@@ -8,12 +8,13 @@ import statistics
 from dataclasses import dataclass, replace
 from typing import Any, Callable
 
+from ..core.modes import SCORE_SEEDS
 from ..core.plant import DrillstringParams
 from .cells import LATE_S, NOMINAL
 from .noise_floor import information_bound, operating_point
 from .spec import StudySpec
 
-SEEDS = (1, 2, 3, 4, 5)
+SEEDS = SCORE_SEEDS
 LATE_SETTLING = 0.5   # a free cell that settles after this share of the run is marked late
 
 
