@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..core.wiring import FIELDS, PLANT_MODELS, TWIN, Topic, Wiring
+from ..core.wiring import PLANT_MODELS, TWIN, Topic, Wiring
 from .wire import JointStateLayout, WireError, decode_joint_state
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -52,12 +52,7 @@ class Decoder:
         fast = self.layout.decode(data)
         if fast is not None:
             return fast if self.everything else (fast[0], fast[1], *[fast[i] for i in self.index])
-        msg = decode_joint_state(data)
-        n = len(msg.name)
-        for field, carried in zip(FIELDS, msg[4:]):
-            if len(carried) not in (0, n):
-                raise WireError('%d %s values for %d joints %r (expected none or one per joint)',
-                                len(carried), field, n, msg.name)
+        msg = decode_joint_state(data, matched=True)
         values = []
         for field, joint in self.slots:
             carried = getattr(msg, field)

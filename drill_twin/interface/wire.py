@@ -12,6 +12,8 @@ import operator
 import struct
 from typing import NamedTuple
 
+from ..core.wiring import FIELDS
+
 ENCAPSULATION = b'\x00\x01\x00\x00'  # CDR_LE, options 0
 
 
@@ -156,8 +158,10 @@ _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')
 
 
-def decode_joint_state(data: bytes | memoryview) -> JointSample:
-    """Parse serialized sensor_msgs/msg/JointState; raises WireError on malformed bytes.
+def decode_joint_state(data: bytes | memoryview, matched: bool = False) -> JointSample:
+    """Parse serialized sensor_msgs/msg/JointState; raises WireError on malformed bytes, and with
+    ``matched`` also on an array that is neither empty nor one value per joint (the ROS convention),
+    before any value is unpacked.
 
     One pass with precompiled structs and no inner functions: foreign JointStates (and garbage, a
     flood of it too) come through here, so it is kept cheap. Offsets count from the start of
@@ -166,11 +170,23 @@ def decode_joint_state(data: bytes | memoryview) -> JointSample:
     end = len(data)
     if end < 4 or data[1] != 0x01:
         raise WireError('not little-endian CDR (bad encapsulation header)')
-    if end < 12:
-        raise WireError('truncated at byte 4 of %d', end)
+    if end < 16:
+        raise WireError('truncated at byte %d of %d', 4 if end < 12 else 12, end)
     sec, nanosec = _STAMP.unpack_from(data, 4)
-    pos, strings, want, counted = 12, [], 1, False   # the frame id, then the names
-    while len(strings) < want:
+    (n,) = _U32.unpack_from(data, 12)   # the frame id
+    if n == 0 or 16 + n > end:
+        raise WireError('bad string length %d at byte %d', n, 12)
+    frame_id = data[16:15 + n].decode('utf-8', errors='replace')
+    pos = 16 + n
+    pos += -pos & 3
+    if pos + 4 > end:
+        raise WireError('truncated at byte %d of %d', pos, end)
+    (count,) = _U32.unpack_from(data, pos)
+    pos += 4
+    if count > end - 4:
+        raise WireError('bad name count %d', count)
+    names = []
+    for _ in range(count):
         pos += -pos & 3
         if pos + 4 > end:
             raise WireError('truncated at byte %d of %d', pos, end)
@@ -178,20 +194,10 @@ def decode_joint_state(data: bytes | memoryview) -> JointSample:
         pos += 4
         if n == 0 or pos + n > end:
             raise WireError('bad string length %d at byte %d', n, pos - 4)
-        strings.append(data[pos:pos + n - 1].decode('utf-8', errors='replace'))
+        names.append(data[pos:pos + n - 1].decode('utf-8', errors='replace'))
         pos += n
-        if not counted:
-            counted = True
-            pos += -pos & 3
-            if pos + 4 > end:
-                raise WireError('truncated at byte %d of %d', pos, end)
-            (count,) = _U32.unpack_from(data, pos)
-            pos += 4
-            if count > end - 4:
-                raise WireError('bad name count %d', count)
-            want += count
     arrays = []
-    for _ in range(3):
+    for field in FIELDS:
         pos += -pos & 3
         if pos + 4 > end:
             raise WireError('truncated at byte %d of %d', pos, end)
@@ -200,6 +206,9 @@ def decode_joint_state(data: bytes | memoryview) -> JointSample:
         if c * 8 > end - 4:
             raise WireError('bad array length %d', c)
         if c:
+            if matched and c != count:
+                raise WireError('%d %s values for %d joints %r (expected none or one per joint)',
+                                c, field, count, names)
             pos += -(pos - 4) & 7
             if pos + 8 * c > end:
                 raise WireError('truncated at byte %d of %d', pos, end)
@@ -207,4 +216,4 @@ def decode_joint_state(data: bytes | memoryview) -> JointSample:
             pos += 8 * c
         else:
             arrays.append(())
-    return JointSample(sec, nanosec, strings[0], tuple(strings[1:]), *arrays)
+    return JointSample(sec, nanosec, frame_id, tuple(names), *arrays)
