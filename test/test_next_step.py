@@ -42,7 +42,8 @@ def test_numbered_names_step_around_existing_runs_and_never_around_a_file(tmp_pa
 
 
 def test_run_with_set_twice_records_a_second_numbered_run_and_keeps_the_first(tmp_path, ros_domain):
-    (tmp_path / 'short.yaml').write_text(SHORT)
+    # 60 s: its loop takes seconds of wall time even on a fast machine, so that progress lines with a speed come
+    (tmp_path / 'short.yaml').write_text(SHORT.replace('duration_s: 20.0', 'duration_s: 60.0'))
     first = cli(['run', 'short.yaml', '--set', 'controller.kp=40'], tmp_path)
     assert first.returncode == 0, first.stderr
     assert 'lockstep clock (the default for scenario files)' in first.stdout

@@ -168,12 +168,14 @@ def _run(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path,
     t0 = time.monotonic()
     last_report = [0.0]
     last_look = [0.0]
-    first: list = [None]   # (wall time, step) of the first progress line after start-up: the ETA's base
+    first: list = [None]   # (wall time, step) when the first sample came: the speed's and the ETA's base
     expected = (*TWIN.names, *(('recorder',) if bag_dir is not None else ()))
 
     def watch(seconds: float) -> None:   # the supervisor's pause: spin the monitor, report progress
         monitor.spin(seconds)
         now = time.monotonic()
+        if first[0] is None and monitor.newest >= 0:
+            first[0] = (now, monitor.newest)
         if monitor.newest < 0 or now - last_look[0] > 1.0:   # start-up, then once a second
             last_look[0] = now
             foreign = monitor.foreign_twin(expected)
@@ -184,8 +186,6 @@ def _run(scenario: Scenario, records: dict[str, dict[type, Any]], run_dir: Path,
             if monitor.newest < 0:   # start-up: say what it waits for
                 progress.write(f'  starting ({now - t0:4.1f} s wall): {starting(monitor.nodes_up(), expected)}\n')
             else:
-                if first[0] is None:
-                    first[0] = (now, monitor.newest)
                 progress.write(progress_text(monitor.newest, last_step, timing.dt, now - t0,
                                (now - first[0][0], monitor.newest - first[0][1])) + '\n')
             progress.flush()
