@@ -91,12 +91,13 @@ def node_name_of(argv: list[str]) -> str | None:
 
 def progress_text(done: int, last_step: int, dt: float, wall_s: float, since: tuple[float, int]) -> str:
     """One progress line: simulated time, share done, wall time, and, once steps have been measured
-    (``since``: wall seconds and steps since the first line), the speed against real time and the wall
-    time left at that speed (the same in lockstep and realtime; realtime runs at about 1x)."""
+    (``since``: wall seconds and steps since the first sample, half a second at least: a shorter window
+    counts too few steps), the speed against real time and the wall time left at that speed (the same in
+    lockstep and realtime; realtime runs at about 1x)."""
     line = f'  t = {done * dt:7.2f} / {last_step * dt:g} s simulated ({100.0 * done / max(last_step, 1):5.1f} %), ' \
            f'{wall_s:6.1f} s wall'
     seconds, steps = since
-    if seconds > 0 and steps > 0 and last_step > 0:
+    if seconds >= 0.5 and steps > 0 and last_step > 0:
         rate = steps / seconds   # steps per wall second
         left = max(last_step - done, 0) / rate
         line += f', {rate * dt:.1f}x real time, about {_duration(left)} left'
