@@ -5,6 +5,7 @@ from __future__ import annotations
 import inspect
 import itertools
 import os
+import signal
 import sys
 import types
 from pathlib import Path
@@ -14,6 +15,10 @@ import pytest
 from drill_twin.host import dds
 
 dds.configure()   # drill_twin's Fast DDS profile for the test process too (its own rclpy nodes)
+# A run started as a background job (`scripts/run-tests &`, nohup) ignores SIGINT, and so would every process it
+# starts: the tests of Ctrl-C and of realtime runs that end on SIGINT need it back
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -38,7 +43,8 @@ TIMED = ('test_hostile.py::', 'test_processes.py::', 'test_realtime_time.py::', 
          'test_beyond_paper.py::test_lqr_on_the_observer_in_realtime',
          'test_next_step.py::test_a_realtime_run', 'test_benchmark_parts.py::test_a_realtime_run',
          'test_bag.py::test_killed_recorder', 'test_analyze_cli.py::test_a_run_stamped_with_ros_time',
-         'test_replay.py::', 'test_soak.py::')
+         'test_replay.py::', 'test_soak.py::', 'test_benchmark_parts.py::test_a_ping_pong',
+         'test_supervisor.py::test_observers_that_finish_in_time')
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -76,6 +82,7 @@ def starts_processes(item: pytest.Item) -> bool:
     return any(_names(f, seen) & PROCESS_NAMES for f in funcs if f is not None)
 
 
+@pytest.hookimpl(tryfirst=True)   # before pytest-xdist's own, which reads the xdist_group marks
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         if starts_processes(item):

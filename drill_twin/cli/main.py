@@ -251,6 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    entry_point = argv is None   # the drill-twin executable: a fresh process, whose kernels it chooses
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ['replay']:   # the replay executable's own arguments, --help included
         from ..nodes.replay import run as replay
@@ -267,8 +268,9 @@ def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     _complete(parser)
     args = parser.parse_args(argv)
-    from ..core.jit import KERNELS
-    KERNELS.choose(args.command not in PLAIN_KERNEL_VERBS, strict=False)   # called in a session: as built
+    if entry_point:   # main([...]) called in a Python session leaves the session's kernels as they are
+        from ..core.jit import KERNELS
+        KERNELS.choose(args.command not in PLAIN_KERNEL_VERBS)
     try:
         return args.func(args)
     except (ConfigError, BagError) as exc:   # bad input: one line, exit 2

@@ -19,12 +19,9 @@ class KernelBuilder:
         self._compiled: bool | None = None   # None: not chosen yet
         self._built = 0                      # kernels built so far
 
-    def choose(self, compiled: bool, strict: bool = True) -> None:
+    def choose(self, compiled: bool) -> None:
         """Compile with numba (``True``) or run plain Python; before the first kernel is built, or the same
-        way they were (``strict=False``: else keep the way they were built, e.g. for the CLI called from
-        a Python session that ran the monolithic loop). Plain Python never imports numba."""
-        if self._built and self._compiled != compiled and not strict:
-            return
+        way they were. Plain Python never imports numba."""
         if self._built and self._compiled != compiled:
             raise RuntimeError(f'{self._built} kernels are already built '
                                f"{'with numba' if self._compiled else 'as plain Python'}: choose before "
