@@ -113,3 +113,17 @@ def test_the_start_line_names_what_runs_where_on_which_clock_and_domain():
     assert start_line('twin', TWIN.names, '/rig2', 'realtime', 1000.0, 0.0, 0) == (
         f"twin ({', '.join(TWIN.names)}) starting: namespace /rig2, realtime clock at 1000 Hz until stopped, "
         'ROS_DOMAIN_ID 0')
+
+
+def test_every_verbs_help_loads_no_model_bag_or_plotting_code():
+    """The parser of every verb is built, and ``drill-twin VERB --help`` answered, without numba, the kernels,
+    mcap or matplotlib in the process (a verb's code is imported when it runs)."""
+    import sys
+    code = ('import sys\nfrom drill_twin.cli.main import build_parser\n'
+            'p = build_parser()\n'
+            'for verb in list(p._subparsers._group_actions[0].choices.values()):\n'
+            '    verb.format_help()\n'
+            "print(' '.join(m for m in ('numba', 'drill_twin.core.friction', 'mcap', 'matplotlib', 'scipy') "
+            'if m in sys.modules))')
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == '', (r.stdout, r.stderr)
