@@ -18,11 +18,10 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import signal
 import sys
-from typing import Callable, Sequence
+from typing import Sequence
 
 
 def _exit_130(_signum: int, _frame: object) -> None:
@@ -41,27 +40,11 @@ from ..bag.errors import BagError  # noqa: E402
 from ..core.errors import ConfigError, NonFiniteStateError  # noqa: E402
 from ..host.pipes import stacks_on_signal, without_broken_pipe  # noqa: E402
 from ..core.wiring import NAMESPACE  # noqa: E402
+from .verbs import (PLAIN_KERNEL_VERBS, cmd_analyze, cmd_benchmark, cmd_compare, cmd_devices,  # noqa: E402
+                    cmd_export, cmd_info, cmd_monolithic, cmd_paper, cmd_redrive, cmd_repair, cmd_report,
+                    cmd_run, cmd_scenarios, cmd_soak)
 
 
-def verb(module: str, name: str) -> Callable[[argparse.Namespace], int]:
-    """The verb ``name`` of ``module`` (relative to this package), imported when it runs: building the
-    parser, and so ``--help``, loads no model, bag or plotting code."""
-    def run(args: argparse.Namespace) -> int:
-        return getattr(importlib.import_module(module, __package__), name)(args)
-    run.__name__ = run.__qualname__ = name
-    return run
-
-
-cmd_run, cmd_paper, cmd_monolithic = (verb('.run_verbs', n) for n in ('cmd_run', 'cmd_paper', 'cmd_monolithic'))
-cmd_analyze, cmd_benchmark, cmd_soak, cmd_compare, cmd_devices, cmd_export, cmd_redrive, cmd_repair, cmd_report = (
-    verb('.commands', n) for n in ('cmd_analyze', 'cmd_benchmark', 'cmd_soak', 'cmd_compare', 'cmd_devices',
-                                   'cmd_export', 'cmd_redrive', 'cmd_repair', 'cmd_report'))
-cmd_info, cmd_scenarios = verb('.listing', 'cmd_info'), verb('.listing', 'cmd_scenarios')
-# Verbs that step no model in this process (they start node processes, or read bags): their kernels run as
-# plain Python, the same source and numbers, so this process never loads numba (about 0.3-1 s of CPU at
-# start-up). The others (monolithic, study, score, report, benchmark) compile them.
-PLAIN_KERNEL_VERBS = frozenset({'run', 'paper', 'analyze', 'compare', 'export', 'repair', 'info', 'scenarios',
-                                'devices', 'redrive', 'soak'})
 
 
 EXAMPLES = {   # verb -> what its --help shows under "examples"
