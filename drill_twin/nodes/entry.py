@@ -6,7 +6,7 @@ step as plain Python against 5 us compiled. Loading numba costs each process abo
 start-up and about 110 MB of memory. So these executables run the kernels as plain Python: the same
 source, and bit for bit the same numbers (tested against the compiled monolithic loop). The composed
 ``twin`` executable and the commands that step a model in their own process (``drill-twin monolithic``,
-``study``, ``score``, ``report``, ``benchmark``: drill_twin.cli.main) keep numba: there the kernels are the cost.
+``study``, ``score``, ``report``, ``benchmark``: drill_twin.cli.verbs) keep numba: there the kernels are the cost.
 ``DRILL_TWIN_NO_JIT=0`` in the environment asks for numba here too. Each entry point makes its choice
 explicitly (``KERNELS.choose``) before it imports a kernel. Every executable, ``twin`` too, runs through
 :func:`executable`.
