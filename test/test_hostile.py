@@ -61,9 +61,8 @@ def test_a_flood_of_garbage_on_every_input_changes_nothing_and_is_counted(tmp_pa
     assert result.samples[:, 1:].tobytes() == ref.tobytes()          # bit for bit as without the flood
     for name in TWIN.names:
         assert refused(flood.diagnostics, name) == REASONS, name
-        # the source named: the nodes publishing on its input topics, the flooder among them
-        assert any(k.endswith(' publishers') and '/drill/flooder' in v
-                   for k, v in flood.diagnostics[f'/drill/{name}'].items()), flood.diagnostics[f'/drill/{name}']
+        # the source named (in a report with new refusals): the publishers on its input topics, the flooder among them
+        assert '/drill/flooder' in flood.sources.get(f'/drill/{name}', set()), flood.sources
     for log in (tmp_path / 'run').glob('*.log'):
         assert 'Traceback' not in log.read_text(), log
 

@@ -18,9 +18,18 @@ runtime.EXIT_WATCHDOG_S = 1.0
 runtime.as_executable()
 def hang_in_tear_down(*_args, **_kw):
     time.sleep(3600)
+def body(rt):
+    if CODE:
+        raise runtime.NodeExit(CODE, 'lockstep step 7 timed out')
+    return 0
 runtime.rclpy.try_shutdown = hang_in_tear_down   # rclpy's shutdown, after the body returned
-runtime.leave(runtime.run(lambda rt: 0, ['x']))
+runtime.leave(runtime.run(body, ['x']))
 '''
+
+
+def hanging_tear_down(body_code: int) -> str:
+    """An executable whose body ends with ``body_code`` and whose tear-down then hangs."""
+    return f'CODE = {body_code}\n' + HANGING_TEAR_DOWN
 
 LAST_WORDS = '''
 import sys
@@ -65,7 +74,7 @@ def test_a_node_asked_with_sigusr1_prints_its_stacks_and_runs_on(rclpy_context, 
 def test_an_executable_whose_tear_down_hangs_ends_with_its_stacks_and_exit_code_1(ros_domain, tmp_path):
     from drill_twin.processes.supervisor import last_error
     t0 = time.monotonic()
-    r = subprocess.run([sys.executable, '-c', HANGING_TEAR_DOWN], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, '-c', hanging_tear_down(0)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 1, r.stderr
     assert 'Timeout' in r.stderr and 'hang_in_tear_down' in r.stderr, r.stderr   # where it hung
     assert time.monotonic() - t0 < 60.0   # not the hour it would have slept
@@ -80,3 +89,20 @@ def test_an_executable_leaves_with_its_own_exit_code_and_everything_it_wrote(ros
                        env=_without_unbuffered())
     assert r.returncode == 3, r.stderr
     assert r.stdout == 'last words\n', r.stdout
+
+
+def test_the_launcher_does_not_fail_a_run_whose_node_did_its_work_and_then_hung_in_tear_down(ros_domain, tmp_path):
+    """Fast DDS can deadlock destroying the participant as peers leave (drill_twin/host/teardown.py):
+    a node whose body ended cleanly is done, so its watchdog's exit code 1 is a note, not a failure;
+    one whose body failed still fails the run."""
+    from drill_twin.processes.supervisor import Supervisor
+    done = Supervisor(tmp_path / 'done', [('plant', [sys.executable, '-c', hanging_tear_down(0)]),
+                                          ('controller', [sys.executable, '-c', 'pass'])])
+    assert done.run() == 0, done.messages
+    assert len(done.messages) == 1 and done.messages[0].startswith(
+        'plant: its work was done (exit code 0), then its tear-down hung in DDS for 0:00:01'), done.messages
+    failed = Supervisor(tmp_path / 'failed', [('plant', [sys.executable, '-c', hanging_tear_down(3)])])
+    assert failed.run() == 1
+    assert failed.messages == ['plant exited with exit code 1: its tear-down hung for 0:00:01 after its work was '
+                               "done (every thread's stack is in its log)"], failed.messages
+    assert 'lockstep step 7 timed out' in (tmp_path / 'failed' / 'plant.log').read_text()

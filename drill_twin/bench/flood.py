@@ -49,6 +49,7 @@ class Flooder(threading.Thread):
         self.sent = 0
         self.observing_at = -1   # messages sent when the gate opened
         self.diagnostics: Diagnostics = {}
+        self.sources: dict[str, set[str]] = {}   # hardware id -> every publisher named on a refused input
         self.lags: list[tuple[float, str, float]] = []   # (monotonic time, node, tick lag [ms]) as reported
 
     def run(self) -> None:
@@ -69,6 +70,8 @@ class Flooder(threading.Thread):
             for s in msg.status:
                 values = {kv.key: kv.value for kv in s.values}
                 self.diagnostics[s.hardware_id] = values
+                named = self.sources.setdefault(s.hardware_id, set())
+                named.update(n for k, v in values.items() if k.endswith(' publishers') for n in v.split(', '))
                 if 'tick lag ms' in values:
                     self.lags.append((time.monotonic(), s.hardware_id, float(values['tick lag ms'])))
 

@@ -145,7 +145,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         result = run_scenario(scenario, records, Path(args.log_dir) / bag.name, namespace=namespace,
                               bag_dir=bag, overwrite=args.overwrite, inputs=inputs)
         for m in result.messages:
-            print(f'  error: {m}', file=sys.stderr)
+            print(f'  error: {m}' if result.exit_code else f'  {m}', file=sys.stderr if result.exit_code else sys.stdout)
         if result.exit_code != 0:
             return result.exit_code
         recs[name] = read_recording(bag)

@@ -24,7 +24,7 @@ from typing import Any, Callable, Sequence
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-from ..host import dds
+from ..host import dds, teardown
 from ..host.pipes import stacks_on_signal
 from ..core.spec import ParameterError
 
@@ -140,6 +140,24 @@ class Runtime:
         self.executor.spin_once(timeout_sec=timeout_s)
 
 
+def _body(body: Callable[[Runtime], int], rt: Runtime) -> int:
+    """Run ``body``; its failures as exit codes, each said in one line."""
+    try:
+        return body(rt)
+    except (ParameterError, rclpy.exceptions.InvalidParameterValueException,
+            rclpy.exceptions.InvalidParameterTypeException) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    except NodeExit as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return exc.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return EXIT_OK
+    except Exception as exc:   # reported in one line, not as a traceback
+        print(f'error: failed: {type(exc).__name__}: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+
+
 def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> int:
     """Start rclpy with ``args`` (``--ros-args ...``), run ``body`` and shut down; returns the exit code."""
     stacks_on_signal()
@@ -156,22 +174,13 @@ def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> in
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        return body(rt)
-    except (ParameterError, rclpy.exceptions.InvalidParameterValueException,
-            rclpy.exceptions.InvalidParameterTypeException) as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return EXIT_BAD_PARAMETER
-    except NodeExit as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return exc.code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return EXIT_OK
-    except Exception as exc:   # reported in one line, not as a traceback
-        print(f'error: failed: {type(exc).__name__}: {exc}', file=sys.stderr)
-        return EXIT_ERROR
-    finally:
+        code = _body(body, rt)
         if EXIT_WATCH.armed:   # from here to the process's end: at most EXIT_WATCHDOG_S, then stacks and exit 1
-            faulthandler.dump_traceback_later(EXIT_WATCHDOG_S, exit=True)
+            if code == EXIT_OK and not sys.stderr.isatty():   # a log: the launcher then tells a tear-down
+                print(teardown.CLEAN_EXIT, file=sys.stderr, flush=True)
+            faulthandler.dump_traceback_later(EXIT_WATCHDOG_S, exit=True)   # hang from a failure (host/teardown)
+        return code
+    finally:
         waiting = getattr(rt.executor, '_cb_iter', None)   # rclpy's wait generator, perhaps suspended inside
         rt.executor.shutdown(timeout_sec=1.0)   # first, as rclpy's examples do: it holds the nodes' entities
         if waiting is not None:   # ... the block that marks every entity in use (it yields QoS events there):

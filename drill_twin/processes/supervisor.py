@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import ctypes
 import os
-import re
 import signal
 import subprocess
 import time
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
+from ..host import teardown
+
 STOP_GRACE_S = 1.2   # SIGINT, then SIGKILL after this
-TEAR_DOWN_HUNG = re.compile(r'Timeout \((\d+:\d\d:\d\d)[.\d]*\)!$')   # faulthandler's watchdog, first line
 
 
 def _die_with_parent() -> None:
@@ -40,15 +40,31 @@ def describe(rc: int) -> str:
 def last_error(log: Path, levels: tuple[str, ...] = ('ERROR',)) -> str:
     """What ended the process whose log is ``log``: its tear-down watchdog (drill_twin.nodes.runtime), else
     the last line at one of ``levels``, else its last line."""
-    try:
-        lines = [ln.strip() for ln in log.read_text(errors='replace').splitlines() if ln.strip()]
-    except OSError:
+    lines = _lines(log)
+    if lines is None:
         return '(no log)'
-    watchdog = next((m for m in map(TEAR_DOWN_HUNG.match, reversed(lines)) if m), None)
-    if watchdog is not None:
-        return f'its tear-down hung for {watchdog.group(1)} after its work was done (every thread\'s stack is in its log)'
+    hung = teardown.hung(lines)
+    if hung is not None:
+        return f'its tear-down hung for {hung[0]} after its work was done (every thread\'s stack is in its log)'
     errors = [ln for ln in lines if any(level in ln for level in levels) or ln.startswith('error')]
     return (errors or lines or ['(no output)'])[-1]
+
+
+def _lines(log: Path) -> list[str] | None:
+    try:
+        return [ln.strip() for ln in log.read_text(errors='replace').splitlines() if ln.strip()]
+    except OSError:
+        return None
+
+
+def done_but_hung(log: Path) -> str | None:
+    """For a process that exited 1: if its body had ended cleanly and only its tear-down hung (Fast
+    DDS's participant destruction, host/teardown.py), what to say of it; else None (it failed)."""
+    hung = teardown.hung(_lines(log) or [])
+    if hung is None or not hung[1]:
+        return None
+    return (f'its work was done (exit code 0), then its tear-down hung in DDS for {hung[0]} and its '
+            'watchdog ended it (every thread\'s stack is in its log)')
 
 
 class Supervisor:
@@ -68,6 +84,7 @@ class Supervisor:
         self.signal: int | None = None
         self.refusal: tuple[str, int] | None = None   # abort(): the run must end now, with this
         self.late: list[str] = []   # observers still running observer_grace_s after the others
+        self.hung: set[str] = set()   # processes whose tear-down hung after clean work (not failures)
 
     def _spawn(self, name: str, cmd: list[str]) -> None:
         with open(self.logs[name], 'wb') as out:
@@ -99,9 +116,18 @@ class Supervisor:
         for name in self.late:   # stopped now: what it said it lacked
             self.messages.append(f"{name}: {last_error(self.logs[name], ('ERROR', 'WARN'))}")
         for name, p in self.procs.items():
-            if p.returncode not in (0, None) and not any(m.startswith(name + ' ') for m in self.messages):
+            if p.returncode not in (0, None) and not any(m.startswith(name + ' ') for m in self.messages) \
+                    and not self._done_but_hung(name, p.returncode):
                 self._fail(f'{name} exited with {describe(p.returncode)}: {last_error(self.logs[name])}')
         return self.code
+
+    def _done_but_hung(self, name: str, rc: int) -> bool:
+        """Exit code 1 from a tear-down that hung after clean work is no failure: said once, as a note."""
+        note = done_but_hung(self.logs[name]) if rc == 1 else None
+        if note is not None and name not in self.hung:
+            self.hung.add(name)
+            self.messages.append(f'{name}: {note}')
+        return note is not None
 
     def _watch(self) -> None:
         end = None if self.timeout_s is None else time.monotonic() + self.timeout_s
@@ -120,6 +146,8 @@ class Supervisor:
                 rc = p.poll()
                 if rc not in (None, 0) and name not in dead:
                     dead.add(name)
+                    if self._done_but_hung(name, rc):
+                        continue
                     self._fail(f'{name} exited with {describe(rc)}: {last_error(self.logs[name])}',
                                rc if rc > 0 else 1)
                     peers_deadline = now + self.peer_grace_s
