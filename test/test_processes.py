@@ -84,6 +84,8 @@ def test_realtime_run_keeps_its_rate(tmp_path, ros_domain):
         name = f'/drill/{topic}'
         first = origin if topic in ('joint_states', 'measurements') else origin + 1
         in_run = {k for k in steps[name] if first <= k <= origin + 500}
+        # step 0 is named 0.2 s ahead, once every node is up: every follower makes step 1 (2-8 missed under load)
+        assert min(in_run) == first, (name, min(in_run) - origin)
         assert len(in_run) + missing.get(name, 0) == origin + 501 - first and len(in_run) >= 400, \
             (name, len(in_run), missing)
 

@@ -3,8 +3,9 @@
 Every node ticks on one grid of ROS time: step K is due at K / rate_hz s since 1970, and each device
 ticks at its phase of the period (from the wiring: the clock source at 0, every other device after
 its inputs' publishers), so on one machine a sample is in before its subscriber's tick. The clock
-source publishes step K at its deadline, stamped so; a follower publishes the clock source's newest
-step + 1 (due at the next grid point). A lag up to MAX_CATCH_UP_S is caught up tick by tick (the mean
+source names the run's step 0 START_LEAD_S ahead once it has heard every input (its peers are up),
+so every follower ticks from step 1 on; it publishes step K at its deadline, stamped so; a follower
+publishes the clock source's newest step + 1 (due at the next grid point). A lag up to MAX_CATCH_UP_S is caught up tick by tick (the mean
 rate stays ``rate_hz``); a longer one counts an overrun and restarts the clock (a follower on the
 grid again; the clock source goes on step by step, its stamps then trailing ROS time). A tick uses the
 newest sample of every input. A tick on time whose input has brought no sample since the last tick
@@ -24,6 +25,7 @@ from ..interface.topics import RUN_START
 from . import qos
 from .scheduling import ThreadScheduling
 
+START_LEAD_S = 0.2    # realtime: the clock source names a step 0 this far ahead (within the stamp window)
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 CATCH_UP_S = 0.02     # a tick later than this (and two periods) runs in a burst after this process stalled
 
@@ -49,6 +51,17 @@ class RealtimeStepping:
         """Start-up: a follower waits for a sample on every input; the clock source starts at once
         (everyone's time base; it keeps its initial output until it has heard every input)."""
         return self.is_clock_source or (self.run_start_heard and all(p.newest is not None for p in self.inputs))
+
+    @property
+    def start_lead_steps(self) -> int:
+        """Realtime: how far ahead the clock source names the run's step 0 (START_LEAD_S, at least one step,
+        at most the stamp window), so that every follower has heard it and ticks from step 1 on."""
+        return min(self.window_steps, max(1, round(START_LEAD_S * 1e9 / self.period_ns)))
+
+    def heard_every_input(self) -> bool:
+        """Start-up of the clock source: a first sample on every input (its peers are up and publish), so
+        the run's step 0 does not pass while a follower cannot tick yet."""
+        return all(p.newest is not None for p in self.inputs)
 
     def missing_first_samples(self) -> str:
         missing = [p.topic for p in self.inputs if p.newest is None]
@@ -130,8 +143,8 @@ class RealtimeStepping:
         if self.origin_step is None and self.clock_input is None:
             self.origin_step = self._grid_step   # no clock source among its inputs: its run time is its own
         self._started = time.monotonic()
-        for p in self.inputs:
-            p.used_step = p.newest_step
+        for p in self.inputs:   # what a node heard before its first tick (peers' initial outputs) is fresh
+            p.used_step = -1
 
     def _anchor(self, now: float) -> None:
         """Tick j falls at ROS time (grid step + j + phase) / rate_hz, held as monotonic time."""
@@ -139,6 +152,8 @@ class RealtimeStepping:
         offset = int(round(self.phase * period))
         wall = time.time_ns() - offset
         self._grid_step = wall // period   # the grid point whose tick passed last
+        if self.origin_step is not None and self._grid_step < self.origin_step - 1:
+            self._grid_step = self.origin_step - 1   # the run's step 0 is ahead: the first tick makes step 1
         self._t0 = now - (wall - self._grid_step * period) * 1e-9
         self._ticks = 0
 

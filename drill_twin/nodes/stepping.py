@@ -225,8 +225,8 @@ class TwinNode(LockstepStepping, RealtimeStepping, Node):
             check.refresh()
         if self.lockstep:
             first = 0
-        elif self.is_clock_source:   # realtime: the run's step 0 is now, on the ROS-time grid
-            first = self.origin_step = self.grid_step_now()
+        elif self.is_clock_source:   # realtime: the run's step 0, a grid point just ahead (start_lead_steps)
+            first = self.origin_step = self.grid_step_now() + self.start_lead_steps
             self.publish_run_start()
         else:   # before the run (an initial output stamped inside it would pass for a computed step)
             first = self.origin_step if self.origin_step is not None else self.grid_step_now()

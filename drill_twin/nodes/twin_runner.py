@@ -63,11 +63,14 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
         for node in nodes:
             node.start()
     else:
-        # realtime start-up: observers first, then step 0 for everyone, then the clocks together;
-        # every node publishes step 0 before it waits for its peers' samples, so none deadlocks
+        # realtime start-up: observers first; then every follower's initial output, the clock source's step 0
+        # once it heard them all (every peer is up), and the clocks together; a follower publishes its initial
+        # output before it waits for its peers' samples, so none deadlocks
         for node in nodes:
             node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
-        for node in nodes:
+        for node in sorted(nodes, key=lambda n: n.is_clock_source):
+            if node.is_clock_source:
+                node.wait_until(node.heard_every_input, node.missing_first_samples, spin, stopped)
             node.start()
         for node in nodes:
             node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
