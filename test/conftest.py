@@ -6,9 +6,12 @@ import inspect
 import itertools
 import os
 import signal
+import subprocess
 import sys
 import types
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 
@@ -184,3 +187,16 @@ def pytest_runtest_protocol(item, nextitem):
     yield
     with open(path, 'a') as out:
         out.write(f'{cpu() - start_cpu:.2f} {time.monotonic() - start:.2f} {item.nodeid}\n')
+
+
+@contextmanager
+def started(cmd: list[str], **kw) -> Iterator[subprocess.Popen]:
+    """A child process (stdout and stderr together, as text on a pipe), killed if still running when the
+    block ends."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()

@@ -13,7 +13,7 @@ import yaml
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from conftest import BIN, ROOT, pids_with
+from conftest import BIN, ROOT, pids_with, started
 from drill_twin.bag.reader import BagError, open_bag
 from drill_twin.bag.repair import repair_bag
 from drill_twin.bag.writer import BagExistsError, BagWriter
@@ -162,3 +162,34 @@ def test_quick_reader_yields_what_rosbags_reads(tmp_path):
         for conn, _t, raw in reader.messages():
             theirs.setdefault(conn.topic, []).append(bytes(raw))
     assert ours == theirs and len(ours['/clock']) == 5000
+
+
+def test_a_sample_delivered_twice_is_recorded_once_and_counted(tmp_path, rclpy_context):
+    """Seen once in CI (a lockstep run with the recorder stopped 3 s): DDS handed the recorder step 0 of
+    torque_command a second time, 9.6 s later, byte for byte. The recorder writes a step's sample once and
+    counts a second identical copy in metadata.yaml; a different sample with the same stamp is recorded."""
+    import rclpy
+    from sensor_msgs.msg import JointState
+    from drill_twin.nodes import qos
+    bag = tmp_path / 'bag'
+    node = rclpy.create_node('twin_stand_in', namespace='/drill', context=rclpy_context)
+    with started([str(BIN / 'recorder'), '--ros-args', '-p', f'bag_dir:={bag}', '-p', 'clock_mode:=lockstep',
+                  '-p', 'duration_s:=0.02', '-p', 'complete_topics:=joint_states', '-p', 'parameter_nodes:=""',
+                  '-r', '__ns:=/drill']) as rec:
+        pub = node.create_publisher(JointState, 'joint_states', qos.LOCKSTEP)
+        end = time.monotonic() + 60
+        while pub.get_subscription_count() < 1:
+            assert rec.poll() is None and time.monotonic() < end, rec.communicate()[0]
+            time.sleep(0.05)
+        topic = next(t for t in TWIN.topics if t.name == 'joint_states')
+        js, n = layout(topic), len(topic.signals)
+        sample = {k: js.encode(0, k * 10_000_000, [float(k)] * n) for k in range(3)}
+        for data in (sample[0], sample[0], sample[1], js.encode(0, 10_000_000, [-1.0] * n), sample[2]):
+            pub.publish(data)
+        out, _ = rec.communicate(timeout=60)
+    node.destroy_node()
+    assert rec.returncode == 0, out
+    assert metadata_counts(bag)['/drill/joint_states'] == 4   # steps 0, 1 (twice: different samples), 2
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert yaml.safe_load(info['custom_data']['drill_twin.duplicates']) == {'/drill/joint_states': 1}
+    assert '/drill/joint_states: 1 samples arrived twice' in out

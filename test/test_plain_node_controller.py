@@ -7,12 +7,11 @@ the study map; in realtime it holds the rate and the bit within 2 % of lockstep.
 from __future__ import annotations
 
 import ast
-import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import BIN, ROOT
+from conftest import BIN, ROOT, started
 from test_plugins import CONFIG, SECONDS, cell_scenario, installed, scenario, site  # noqa: F401 (fixtures)
 import drill_twin
 from drill_twin.core.config import load_scenario, resolve, twin_config, with_timing
@@ -48,16 +47,10 @@ def external_run(tmp_path, case: str, clock_mode: str, bag=None, extra=()):
     path.write_text(path.read_text().replace('  devices: {controller: demo_pi}\n', '')
                     .replace('clock_mode: lockstep', f'clock_mode: {clock_mode}'))
     s = load_scenario(path)
-    node = subprocess.Popen([str(BIN / 'python'), str(EXAMPLE), '--ros-args', '-r', '__ns:=/drill',
-                             '-p', f'clock_mode:={clock_mode}', '-p', f'duration_s:={seconds}', *GAINS, *law, *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
-    try:
+    with started([str(BIN / 'python'), str(EXAMPLE), '--ros-args', '-r', '__ns:=/drill', '-p', f'clock_mode:={clock_mode}',
+                  '-p', f'duration_s:={seconds}', *GAINS, *law, *extra], cwd=tmp_path) as node:
         result = run_scenario(s, resolve(params, s), tmp_path / 'run', bag_dir=bag, external=('controller',))
         out, _ = node.communicate(timeout=60)
-    finally:
-        if node.poll() is None:
-            node.kill()
-            node.communicate()
     assert node.returncode == 0, out
     assert result.exit_code == 0, result.messages
     return result, out

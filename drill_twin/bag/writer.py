@@ -28,6 +28,7 @@ FLUSH_WALL_S = 0.5       # a chunk is closed and written at least this often (wa
 FLUSH_LOG_NS = 1_000_000_000   # ... and every second of log time: a SIGKILL loses at most that
 PARAMETERS_KEY = 'drill_twin.parameters'   # custom_data / MCAP metadata: the nodes' parameters of the run
 MISSING_KEY = 'drill_twin.missing_steps'   # custom_data: YAML {topic: its steps not in the bag}
+DUPLICATES_KEY = 'drill_twin.duplicates'   # custom_data: YAML {topic: copies of a recorded sample not written}
 SCENARIO_KEY = 'drill_twin.scenario'   # custom_data: YAML {name, description, plant_model, duration_s}
 SOURCE_KEY = 'drill_twin.source'   # custom_data: what wrote a bag that no recorder recorded
 

@@ -12,13 +12,14 @@ from __future__ import annotations
 import importlib
 import time
 from dataclasses import dataclass
+from zlib import crc32
 from typing import Any
 
 from ..core.yaml_io import dump_yaml
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 
-from ..bag.writer import MISSING_KEY, PARAMETERS_KEY, SCENARIO_KEY, BagWriter
+from ..bag.writer import DUPLICATES_KEY, MISSING_KEY, PARAMETERS_KEY, SCENARIO_KEY, BagWriter
 from ..core.config import NODES, ConfigError
 from ..host.outputs import OVERWRITE_HINT, OutputExistsError
 from ..core.wiring import TWIN
@@ -67,7 +68,8 @@ class RecorderNode(Node):
         self.params: RecorderParams = recs[RecorderParams]
         self.lockstep = self.timing.clock_mode == 'lockstep'
         self.channels: dict[str, int] = {}
-        self.steps_seen: dict[str, set[int]] = {}   # stepped topic -> the steps received
+        self.steps_seen: dict[str, dict[int, int]] = {}   # stepped topic -> step received -> crc32 of its sample
+        self.duplicates: dict[str, int] = {}   # stepped topic -> copies of a recorded sample, not written again
         self.clock_ns = 0
         self.subscribed: set[str] = set()
         self.parameters: dict[str, dict[str, Any]] = {}
@@ -133,9 +135,13 @@ class RecorderNode(Node):
         if stepped:
             stamp = _stamp_ns(data)
             if self.expected(stamp):   # a step the twin publishes: counts toward completion
+                seen, step, digest = self.steps_seen.setdefault(topic, {}), stamp // self.timing.period_ns, crc32(data)
+                if seen.get(step) == digest:   # the very sample again (DDS delivered it twice): counted, not written
+                    self.duplicates[topic] = self.duplicates.get(topic, 0) + 1
+                    return
                 if type_name == CLOCK_TYPE:
                     self.clock_ns = max(self.clock_ns, stamp)
-                self.steps_seen.setdefault(topic, set()).add(stamp // self.timing.period_ns)
+                seen.setdefault(step, digest)
                 if self.lockstep:
                     log_time = stamp
             elif self.lockstep:   # recorded as received, at the newest valid time: a stamp never breaks the bag
@@ -226,7 +232,10 @@ class RecorderNode(Node):
         for topic, n in missing.items():   # never silently: a realtime subscriber more than its QoS depth
             self.get_logger().warning(      # (1 s) behind loses samples; a stopped lockstep run ends early
                 f'{topic}: {n} of its steps are not in the bag ({MISSING_KEY} in metadata.yaml)')
+        for topic, n in self.duplicates.items():
+            self.get_logger().warning(f'{topic}: {n} samples arrived twice; each is in the bag once ({DUPLICATES_KEY})')
         contents = self.writer.close({PARAMETERS_KEY: self.snapshot(), MISSING_KEY: dump_yaml(missing, sort_keys=True),
+                                      DUPLICATES_KEY: dump_yaml(self.duplicates, sort_keys=True),
                                       **({SCENARIO_KEY: self.params.scenario} if self.params.scenario else {})})
         self.get_logger().info(f'bag {self.params.bag_dir}: {sum(t.count for t in contents.topics)} messages '
                                f'on {len(contents.topics)} topics, parameters of {len(self.parameters)} nodes')
