@@ -29,7 +29,8 @@ _domains = itertools.count()
 
 
 # What starts a process, by the names a test's code (or a helper or fixture of its module) uses.
-PROCESS_NAMES = frozenset({'subprocess', 'Popen', 'BIN', 'executable', 'LocalCluster', 'run_scenario'})
+PROCESS_NAMES = frozenset({'subprocess', 'Popen', 'BIN', 'executable', 'LocalCluster', 'local_cluster', 'started',
+                           'run_scenario'})
 # Pure tests over about 5 s of CPU each (numba compiles, long monolithic sweeps), measured 2026-12-17:
 # left out of the quick mode with ``live``. A node id, or a prefix of one.
 SLOW = ('test_report_claims.py::', 'test_integrator.py::test_integrator_tracks_reference_through_stick_slip',

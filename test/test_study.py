@@ -76,11 +76,11 @@ def test_shipped_studies_load():
 
 
 def test_local_pool_and_a_dask_cluster_give_identical_tables(tmp_path):
-    from distributed import Client, LocalCluster
+    from distributed import Client
+    from drill_twin.study.cluster import local_cluster
     spec = _spec()
     local = run_study(spec, workers=2)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      scheduler_port=0) as cluster, Client(cluster) as client:
+    with local_cluster(2) as cluster, Client(cluster) as client:
         remote = run_study(spec, scheduler=cluster.scheduler_address)
         assert len(client.scheduler_info()['workers']) == 2
     assert len(local) == spec.size == 16

@@ -25,10 +25,9 @@ def bench_local(s: StudySpec, workers: int = 2) -> float:
 
 def bench_dask(s: StudySpec, workers: int = 2) -> tuple[float, float]:
     """(seconds for the study, seconds to start the cluster) on a LocalCluster of ``workers`` processes."""
-    from distributed import LocalCluster
+    from ..study.cluster import local_cluster
     start = time.monotonic()
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                      scheduler_port=0) as cluster:
+    with local_cluster(workers) as cluster:
         up = time.monotonic() - start
         start = time.monotonic()
         run_study(s, scheduler=cluster.scheduler_address)
