@@ -167,7 +167,7 @@ def test_quick_reader_yields_what_rosbags_reads(tmp_path):
 def test_a_sample_delivered_twice_is_recorded_once_and_counted(tmp_path, rclpy_context):
     """Seen once in CI (a lockstep run with the recorder stopped 3 s): DDS handed the recorder step 0 of
     torque_command a second time, 9.6 s later, byte for byte. The recorder writes a step's sample once and
-    counts a second identical copy in metadata.yaml; a different sample with the same stamp is recorded."""
+    counts a second identical copy in metadata.yaml; a different sample with the same stamp is recorded (once)."""
     import rclpy
     from sensor_msgs.msg import JointState
     from drill_twin.nodes import qos
@@ -184,12 +184,13 @@ def test_a_sample_delivered_twice_is_recorded_once_and_counted(tmp_path, rclpy_c
         topic = next(t for t in TWIN.topics if t.name == 'joint_states')
         js, n = layout(topic), len(topic.signals)
         sample = {k: js.encode(0, k * 10_000_000, [float(k)] * n) for k in range(3)}
-        for data in (sample[0], sample[0], sample[1], js.encode(0, 10_000_000, [-1.0] * n), sample[2]):
+        other = js.encode(0, 10_000_000, [-1.0] * n)   # not the twin's sample of step 1: recorded (once)
+        for data in (sample[0], sample[0], sample[1], other, other, sample[2]):
             pub.publish(data)
         out, _ = rec.communicate(timeout=60)
     node.destroy_node()
     assert rec.returncode == 0, out
     assert metadata_counts(bag)['/drill/joint_states'] == 4   # steps 0, 1 (twice: different samples), 2
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    assert yaml.safe_load(info['custom_data']['drill_twin.duplicates']) == {'/drill/joint_states': 1}
-    assert '/drill/joint_states: 1 samples arrived twice' in out
+    assert yaml.safe_load(info['custom_data']['drill_twin.duplicates']) == {'/drill/joint_states': 2}
+    assert '/drill/joint_states: 2 samples arrived twice' in out

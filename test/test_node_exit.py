@@ -80,8 +80,8 @@ def test_an_executable_whose_tear_down_hangs_ends_with_its_stacks_and_exit_code_
     assert time.monotonic() - t0 < 60.0   # not the hour it would have slept
     log = tmp_path / 'plant.log'
     log.write_text('[ERROR] [1.0] [drill.plant]: input /drill/x is dead: no fresh sample for 5 steps\n' + r.stderr)
-    assert last_error(log) == ('its tear-down hung for 0:00:01 after its work was done (every thread\'s stack is '
-                               'in its log)')   # what the launcher says, not the earlier error
+    assert last_error(log).startswith('its tear-down hung for 0:00:01 in hang_in_tear_down (<string>:'), \
+        last_error(log)   # what the launcher says (the body ended cleanly), not the earlier error
 
 
 def test_an_executable_leaves_with_its_own_exit_code_and_everything_it_wrote(ros_domain):
@@ -94,15 +94,16 @@ def test_an_executable_leaves_with_its_own_exit_code_and_everything_it_wrote(ros
 def test_the_launcher_does_not_fail_a_run_whose_node_did_its_work_and_then_hung_in_tear_down(ros_domain, tmp_path):
     """Fast DDS can deadlock destroying the participant as peers leave (drill_twin/host/teardown.py):
     a node whose body ended cleanly is done, so its watchdog's exit code 1 is a note, not a failure;
-    one whose body failed still fails the run."""
+    one whose body failed still fails the run, with its own exit code and error."""
     from drill_twin.processes.supervisor import Supervisor
     done = Supervisor(tmp_path / 'done', [('plant', [sys.executable, '-c', hanging_tear_down(0)]),
                                           ('controller', [sys.executable, '-c', 'pass'])])
     assert done.run() == 0, done.messages
     assert len(done.messages) == 1 and done.messages[0].startswith(
-        'plant: its work was done (exit code 0), then its tear-down hung in DDS for 0:00:01'), done.messages
+        'plant: its run ended cleanly (exit code 0), then its tear-down hung for 0:00:01 in hang_in_tear_down'), \
+        done.messages
     failed = Supervisor(tmp_path / 'failed', [('plant', [sys.executable, '-c', hanging_tear_down(3)])])
-    assert failed.run() == 1
-    assert failed.messages == ['plant exited with exit code 1: its tear-down hung for 0:00:01 after its work was '
-                               "done (every thread's stack is in its log)"], failed.messages
-    assert 'lockstep step 7 timed out' in (tmp_path / 'failed' / 'plant.log').read_text()
+    assert failed.run() == 3   # the body's own exit code, not the watchdog's 1
+    assert len(failed.messages) == 1 and failed.messages[0].startswith(
+        'plant exited with exit code 3: error: lockstep step 7 timed out; then its tear-down hung for 0:00:01 in '
+        'hang_in_tear_down'), failed.messages

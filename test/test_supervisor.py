@@ -37,3 +37,17 @@ def test_a_starting_run_says_which_nodes_it_still_waits_for():
     assert starting({'plant', 'controller', 'launcher_monitor'}, expected) == \
         '2 of 5 nodes up; waiting for top_drive, friction_compensator, recorder'
     assert starting(set(expected), expected).startswith('every node is up; waiting for the first joint_states')
+
+
+def test_an_observer_whose_run_ended_but_whose_tear_down_runs_on_does_not_fail_the_run(tmp_path):
+    """A realtime recorder is told to stop only once the nodes are gone; if its tear-down then hangs (as
+    Fast DDS's can), its bag is closed already: a note, not a failure (it is stopped)."""
+    from drill_twin.host.teardown import ENDED
+    ended = f"import sys, time\nprint({ENDED.format(code=0)!r}, file=sys.stderr, flush=True)\ntime.sleep(60)\n"
+    supervisor = Supervisor(tmp_path, [('plant', [sys.executable, '-c', 'pass']),
+                                       ('recorder', [sys.executable, '-c', ended])],
+                            observers=('recorder',), observer_grace_s=0.5)
+    assert supervisor.run() == 0, supervisor.messages
+    assert supervisor.messages == ['recorder: its run ended cleanly (exit code 0), but its tear-down was still '
+                                   'running 0.5 s after the others (stopped)'], supervisor.messages
+    assert all(p.poll() is not None for p in supervisor.procs.values())

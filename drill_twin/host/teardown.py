@@ -1,27 +1,47 @@
 """An executable's tear-down, as the node runtime writes it to its log and the launcher reads it back
 (ROS-free: the launcher imports it without rclpy).
 
-After its work is done, a node tears down its executor, nodes and rclpy under faulthandler's watchdog
+After its body returned, a node tears down its executor, nodes and rclpy under faulthandler's watchdog
 (drill_twin.nodes.runtime: every thread's stack, then exit code 1). One hang there is Fast DDS's, not
 ours: destroying the last node destroys the DDS participant, and its ``set_listener(nullptr)`` can wait
 for ever on a discovery callback for a peer's endpoint that is being removed at that moment (the peers
 tear down at the same time; seen about once in 150 four-process runs here, native stacks in
-docs/interface.md). A body that ended cleanly says so first (CLEAN_EXIT), so the launcher can tell
-that hang from a failure: the node's output was complete and acknowledged, and the run is not failed."""
+docs/interface.md). The body's own exit code is written first (ENDED), so the launcher can tell a
+tear-down hang after a clean run from a failure, and keeps a failure's own code."""
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from typing import Sequence
 
-CLEAN_EXIT = 'drill_twin: work done (exit code 0), tearing down'
+ENDED = 'drill_twin: the body ended with exit code {code}; tearing down'
+_ENDED = re.compile(r'drill_twin: the body ended with exit code (\d+); tearing down$')
 WATCHDOG = re.compile(r'Timeout \((\d+:\d\d:\d\d)[.\d]*\)!$')   # faulthandler's dump, first line
+FRAME = re.compile(r'File "([^"]+)", line (\d+) in (\S+)$')
 
 
-def hung(lines: Sequence[str]) -> tuple[str, bool] | None:
-    """If the watchdog ended the process whose log lines these are: how long its tear-down hung
-    (h:mm:ss) and whether its body had ended cleanly before; else None."""
+@dataclass(frozen=True)
+class Hang:
+    """A tear-down that the watchdog ended."""
+
+    duration: str           # h:mm:ss
+    body_code: int | None   # the body's exit code, if it said (None: it did not)
+    where: str              # the innermost frame of the first thread dumped, e.g. "destroy_node (rclpy/node.py:1965)"
+
+
+def hung(lines: Sequence[str]) -> Hang | None:
+    """If the watchdog ended the process whose log lines these are: how; else None."""
     for i in range(len(lines) - 1, -1, -1):
         m = WATCHDOG.match(lines[i].strip())
         if m:
-            return m.group(1), any(ln.strip() == CLEAN_EXIT for ln in lines[:i])
+            ended = [int(e.group(1)) for e in map(_ENDED.match, (ln.strip() for ln in lines[:i])) if e]
+            frame = next((f for f in map(FRAME.search, lines[i + 1:]) if f), None)
+            where = '' if frame is None else \
+                f"{frame.group(3)} ({'/'.join(frame.group(1).split('/')[-2:])}:{frame.group(2)})"
+            return Hang(m.group(1), ended[-1] if ended else None, where)
     return None
+
+
+def ended_cleanly(lines: Sequence[str]) -> bool:
+    """Did the body say it ended with exit code 0 (its tear-down may still be running)?"""
+    return any(ln.strip() == ENDED.format(code=0) for ln in lines)

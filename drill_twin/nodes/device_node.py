@@ -85,7 +85,6 @@ class DeviceNode(TwinNode):
             # the ROS convention, for use_sim_time nodes: /clock, keep-last 1 (they may be best effort)
             self.ros_clock_pub = self.create_publisher(Clock, ROS_CLOCK, qos.ROS_CLOCK)
             self.ros_clock_listened = self.outside_listeners(self.ros_clock_pub)
-            self.publishers_.append(self.ros_clock_pub)   # a reliable sim-time node hears the last step's time
 
     def _subscribe_command(self, command: Any) -> None:
         spec = spec_of(command.record, command.field)

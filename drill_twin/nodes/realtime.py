@@ -26,6 +26,7 @@ from . import qos
 from .scheduling import ThreadScheduling
 
 START_LEAD_S = 0.2    # realtime: the clock source names a step 0 this far ahead (within the stamp window)
+PEERS_WAIT_S = 2.0    # realtime: how long the clock source waits for its peers' first samples before step 0
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 CATCH_UP_S = 0.02     # a tick later than this (and two periods) runs in a burst after this process stalled
 
@@ -36,9 +37,11 @@ class RealtimeStepping:
     scheduling = ThreadScheduling()   # replaced by the process's own when its realtime clock starts
 
     def wait_until(self, condition: Callable[[], bool], what: Callable[[], str],
-                   spin_once: Callable[[float], None], stopped: Callable[[], bool]) -> None:
-        """Realtime start-up: spin until ``condition`` holds, at most startup_timeout_s, then go on anyway."""
-        end = time.monotonic() + self.timing.startup_timeout_s
+                   spin_once: Callable[[float], None], stopped: Callable[[], bool],
+                   timeout_s: float | None = None) -> None:
+        """Realtime start-up: spin until ``condition`` holds, at most ``timeout_s`` (startup_timeout_s),
+        then go on anyway."""
+        end = time.monotonic() + (self.timing.startup_timeout_s if timeout_s is None else timeout_s)
         while not condition():
             if stopped():
                 return
@@ -46,6 +49,14 @@ class RealtimeStepping:
                 self.get_logger().warning(f'starting without {what()}')
                 return
             spin_once(0.05)
+
+    def wait_for_peers(self, spin_once: Callable[[float], None], stopped: Callable[[], bool]) -> None:
+        """The clock source before step 0: every input's first sample (a twin peer publishes its initial
+        output once up), at most PEERS_WAIT_S: a peer that waits for the plant instead (a node of the user's,
+        the peers of a plant restarted mid-run) is not waited for longer."""
+        self.wait_until(self.heard_every_input, lambda: 'a first sample on ' + ', '.join(
+            p.topic for p in self.inputs if p.newest is None) + ' (naming step 0 now)', spin_once, stopped,
+            min(PEERS_WAIT_S, self.timing.startup_timeout_s))
 
     def has_all_first_samples(self) -> bool:
         """Start-up: a follower waits for a sample on every input; the clock source starts at once

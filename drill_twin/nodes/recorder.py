@@ -12,7 +12,6 @@ from __future__ import annotations
 import importlib
 import time
 from dataclasses import dataclass
-from zlib import crc32
 from typing import Any
 
 from ..core.yaml_io import dump_yaml
@@ -28,6 +27,7 @@ from ..interface.topics import CLOCK, CLOCK_TYPE, recorded_topics
 from ..interface.wire import JointStateLayout
 from . import qos
 from .params import ParameterBinding
+from .steps_seen import StepsSeen
 from .runtime import EXIT_BAD_PARAMETER, EXIT_OK, NodeExit, Runtime, run, take_unread
 from ..core.wiring import NAMESPACE
 from .usage import start_line
@@ -68,8 +68,7 @@ class RecorderNode(Node):
         self.params: RecorderParams = recs[RecorderParams]
         self.lockstep = self.timing.clock_mode == 'lockstep'
         self.channels: dict[str, int] = {}
-        self.steps_seen: dict[str, dict[int, int]] = {}   # stepped topic -> step received -> crc32 of its sample
-        self.duplicates: dict[str, int] = {}   # stepped topic -> copies of a recorded sample, not written again
+        self.seen = StepsSeen(self.lockstep)   # per stepped topic: the steps received, copies not written
         self.clock_ns = 0
         self.subscribed: set[str] = set()
         self.parameters: dict[str, dict[str, Any]] = {}
@@ -135,13 +134,10 @@ class RecorderNode(Node):
         if stepped:
             stamp = _stamp_ns(data)
             if self.expected(stamp):   # a step the twin publishes: counts toward completion
-                seen, step, digest = self.steps_seen.setdefault(topic, {}), stamp // self.timing.period_ns, crc32(data)
-                if seen.get(step) == digest:   # the very sample again (DDS delivered it twice): counted, not written
-                    self.duplicates[topic] = self.duplicates.get(topic, 0) + 1
-                    return
+                if not self.seen.admit(topic, stamp // self.timing.period_ns, data):
+                    return   # the very sample again (DDS delivered it twice): counted, not written
                 if type_name == CLOCK_TYPE:
                     self.clock_ns = max(self.clock_ns, stamp)
-                seen.setdefault(step, digest)
                 if self.lockstep:
                     log_time = stamp
             elif self.lockstep:   # recorded as received, at the newest valid time: a stamp never breaks the bag
@@ -167,7 +163,7 @@ class RecorderNode(Node):
         if not self.lockstep or self.timing.duration_s <= 0:
             return False
         n = self.timing.steps + 1
-        return all(len(self.steps_seen.get(t, ())) >= n for t in self._stepped)
+        return all(len(self.seen.steps(t)) >= n for t in self._stepped)
 
     def request_parameters(self) -> None:
         """Ask each node for its parameters (one client per node; a request unanswered for
@@ -215,9 +211,9 @@ class RecorderNode(Node):
         published before it heard the plant, is not counted) to origin + N (without a duration, the
         topic's newest)."""
         out = {}
-        origin = min(self.steps_seen.get(self.resolve_topic_name(GATE_TOPIC), ()), default=None)
+        origin = min(self.seen.steps(self.resolve_topic_name(GATE_TOPIC)), default=None)
         for rel, topic in zip(self._complete_on, self._stepped):
-            seen = self.steps_seen.get(topic, set())
+            seen = self.seen.steps(topic)
             if self.lockstep:
                 last = self.timing.steps if self.timing.duration_s > 0 else max(seen, default=-1)
                 out[topic] = last + 1 - len(seen)
@@ -232,10 +228,10 @@ class RecorderNode(Node):
         for topic, n in missing.items():   # never silently: a realtime subscriber more than its QoS depth
             self.get_logger().warning(      # (1 s) behind loses samples; a stopped lockstep run ends early
                 f'{topic}: {n} of its steps are not in the bag ({MISSING_KEY} in metadata.yaml)')
-        for topic, n in self.duplicates.items():
+        for topic, n in self.seen.duplicates.items():
             self.get_logger().warning(f'{topic}: {n} samples arrived twice; each is in the bag once ({DUPLICATES_KEY})')
         contents = self.writer.close({PARAMETERS_KEY: self.snapshot(), MISSING_KEY: dump_yaml(missing, sort_keys=True),
-                                      DUPLICATES_KEY: dump_yaml(self.duplicates, sort_keys=True),
+                                      DUPLICATES_KEY: dump_yaml(self.seen.duplicates, sort_keys=True),
                                       **({SCENARIO_KEY: self.params.scenario} if self.params.scenario else {})})
         self.get_logger().info(f'bag {self.params.bag_dir}: {sum(t.count for t in contents.topics)} messages '
                                f'on {len(contents.topics)} topics, parameters of {len(self.parameters)} nodes')

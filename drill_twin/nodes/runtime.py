@@ -176,9 +176,9 @@ def run(body: Callable[[Runtime], int], args: Sequence[str] | None = None) -> in
     try:
         code = _body(body, rt)
         if EXIT_WATCH.armed:   # from here to the process's end: at most EXIT_WATCHDOG_S, then stacks and exit 1
-            if code == EXIT_OK and not sys.stderr.isatty():   # a log: the launcher then tells a tear-down
-                print(teardown.CLEAN_EXIT, file=sys.stderr, flush=True)
-            faulthandler.dump_traceback_later(EXIT_WATCHDOG_S, exit=True)   # hang from a failure (host/teardown)
+            if not sys.stderr.isatty():   # a log: the launcher then tells a tear-down hang from a failure
+                print(teardown.ENDED.format(code=code), file=sys.stderr, flush=True)   # (host/teardown.py)
+            faulthandler.dump_traceback_later(EXIT_WATCHDOG_S, exit=True)
         return code
     finally:
         waiting = getattr(rt.executor, '_cb_iter', None)   # rclpy's wait generator, perhaps suspended inside

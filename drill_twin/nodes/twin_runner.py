@@ -70,7 +70,7 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
             node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
         for node in sorted(nodes, key=lambda n: n.is_clock_source):
             if node.is_clock_source:
-                node.wait_until(node.heard_every_input, node.missing_first_samples, spin, stopped)
+                node.wait_for_peers(spin, stopped)
             node.start()
         for node in nodes:
             node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)

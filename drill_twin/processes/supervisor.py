@@ -38,16 +38,21 @@ def describe(rc: int) -> str:
 
 
 def last_error(log: Path, levels: tuple[str, ...] = ('ERROR',)) -> str:
-    """What ended the process whose log is ``log``: its tear-down watchdog (drill_twin.nodes.runtime), else
-    the last line at one of ``levels``, else its last line."""
+    """What ended the process whose log is ``log``: the last line at one of ``levels`` (else its last
+    line), and whether its tear-down watchdog (drill_twin.nodes.runtime) ended it after that."""
     lines = _lines(log)
     if lines is None:
         return '(no log)'
-    hung = teardown.hung(lines)
-    if hung is not None:
-        return f'its tear-down hung for {hung[0]} after its work was done (every thread\'s stack is in its log)'
+    hang = teardown.hung(lines)
+    if hang is not None:
+        lines = lines[:next(i for i in range(len(lines) - 1, -1, -1) if teardown.WATCHDOG.match(lines[i]))]
     errors = [ln for ln in lines if any(level in ln for level in levels) or ln.startswith('error')]
-    return (errors or lines or ['(no output)'])[-1]
+    said = (errors or [ln for ln in lines if not ln.startswith('drill_twin: the body ended')] or ['(no output)'])[-1]
+    if hang is None:
+        return said
+    tear_down = f'its tear-down hung for {hang.duration}' + (f' in {hang.where}' if hang.where else '') + \
+        " (every thread's stack is in its log)"
+    return tear_down if hang.body_code in (None, 0) or not errors else f'{said}; then {tear_down}'
 
 
 def _lines(log: Path) -> list[str] | None:
@@ -57,14 +62,22 @@ def _lines(log: Path) -> list[str] | None:
         return None
 
 
-def done_but_hung(log: Path) -> str | None:
-    """For a process that exited 1: if its body had ended cleanly and only its tear-down hung (Fast
-    DDS's participant destruction, host/teardown.py), what to say of it; else None (it failed)."""
-    hung = teardown.hung(_lines(log) or [])
-    if hung is None or not hung[1]:
+def body_code(log: Path, rc: int) -> int:
+    """A process's exit code as its body meant it: ``rc``, unless the tear-down watchdog ended it (exit
+    code 1) after the body had said its own (host/teardown.py)."""
+    hang = teardown.hung(_lines(log) or []) if rc == 1 else None
+    return rc if hang is None or hang.body_code is None else hang.body_code
+
+
+def hung_after_clean_end(log: Path, rc: int) -> str | None:
+    """For a process whose body ended with exit code 0 and whose tear-down then hung (as Fast DDS's
+    participant destruction can, host/teardown.py), what to say of it; else None."""
+    if body_code(log, rc) != 0 or rc == 0:
         return None
-    return (f'its work was done (exit code 0), then its tear-down hung in DDS for {hung[0]} and its '
-            'watchdog ended it (every thread\'s stack is in its log)')
+    hang = teardown.hung(_lines(log) or [])
+    return (f'its run ended cleanly (exit code 0), then its tear-down hung for {hang.duration}'
+            + (f' in {hang.where}' if hang.where else '') + " and its watchdog ended it (every thread's stack is "
+            'in its log)')
 
 
 class Supervisor:
@@ -116,14 +129,15 @@ class Supervisor:
         for name in self.late:   # stopped now: what it said it lacked
             self.messages.append(f"{name}: {last_error(self.logs[name], ('ERROR', 'WARN'))}")
         for name, p in self.procs.items():
-            if p.returncode not in (0, None) and not any(m.startswith(name + ' ') for m in self.messages) \
+            if p.returncode not in (0, None) and name not in self.hung \
+                    and not any(m.startswith(name + ' ') for m in self.messages) \
                     and not self._done_but_hung(name, p.returncode):
                 self._fail(f'{name} exited with {describe(p.returncode)}: {last_error(self.logs[name])}')
         return self.code
 
     def _done_but_hung(self, name: str, rc: int) -> bool:
-        """Exit code 1 from a tear-down that hung after clean work is no failure: said once, as a note."""
-        note = done_but_hung(self.logs[name]) if rc == 1 else None
+        """A tear-down that hung after a clean end is no failure: said once, as a note."""
+        note = hung_after_clean_end(self.logs[name], rc)
         if note is not None and name not in self.hung:
             self.hung.add(name)
             self.messages.append(f'{name}: {note}')
@@ -148,8 +162,9 @@ class Supervisor:
                     dead.add(name)
                     if self._done_but_hung(name, rc):
                         continue
-                    self._fail(f'{name} exited with {describe(rc)}: {last_error(self.logs[name])}',
-                               rc if rc > 0 else 1)
+                    code = body_code(self.logs[name], rc)
+                    self._fail(f'{name} exited with {describe(code)}: {last_error(self.logs[name])}',
+                               code if code > 0 else 1)
                     peers_deadline = now + self.peer_grace_s
             if all(p.poll() is not None for p in self.procs.values()):
                 return
@@ -159,7 +174,15 @@ class Supervisor:
                     if self.interrupt_observers:
                         self.signal_all(signal.SIGINT, self.observers)
                 elif now - main_done_at > self.observer_grace_s:
-                    late = self.late = sorted(n for n in self.observers if self.procs[n].poll() is None)
+                    late = sorted(n for n in self.observers if self.procs[n].poll() is None)
+                    for n in [n for n in late if teardown.ended_cleanly(_lines(self.logs[n]) or [])]:
+                        late.remove(n)   # its run ended cleanly: only its tear-down is still running
+                        self.hung.add(n)
+                        self.messages.append(f'{n}: its run ended cleanly (exit code 0), but its tear-down was '
+                                             f'still running {self.observer_grace_s:g} s after the others (stopped)')
+                    self.late = late
+                    if not late:
+                        return
                     self._fail(f"{', '.join(late)} did not finish within {self.observer_grace_s:g} s of the "
                                'others (the recording is incomplete)')
                     return

@@ -17,10 +17,8 @@ def local_cluster(workers: int = 2) -> Iterator[Any]:
     from distributed import LocalCluster
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                       scheduler_port=0) as cluster:
-        try:
-            yield cluster
-        finally:
-            cluster.scale(0)
-            end = time.monotonic() + WORKERS_LEAVE_S
-            while cluster.scheduler_info.get('workers') and time.monotonic() < end:
-                time.sleep(0.05)
+        yield cluster
+        cluster.scale(0)   # (after the block ended without an error: a failed cluster closes as it is)
+        end = time.monotonic() + WORKERS_LEAVE_S
+        while cluster.scheduler_info.get('workers') and time.monotonic() < end:
+            time.sleep(0.05)
