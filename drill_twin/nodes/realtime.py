@@ -27,6 +27,7 @@ from .scheduling import ThreadScheduling
 
 START_LEAD_S = 0.2    # realtime: the clock source names a step 0 this far ahead (within the stamp window)
 PEERS_WAIT_S = 2.0    # realtime: how long the clock source waits for its peers' first samples before step 0
+ANNOUNCE_S = 0.1      # realtime start-up: a follower repeats its initial output this often until the run starts
 MAX_CATCH_UP_S = 0.5  # realtime: a lag up to this is caught up tick by tick; a longer one re-anchors
 CATCH_UP_S = 0.02     # a tick later than this (and two periods) runs in a burst after this process stalled
 
@@ -68,6 +69,22 @@ class RealtimeStepping:
         """Realtime: how far ahead the clock source names the run's step 0 (START_LEAD_S, at least one step,
         at most the stamp window), so that every follower has heard it and ticks from step 1 on."""
         return min(self.window_steps, max(1, round(START_LEAD_S * 1e9 / self.period_ns)))
+
+    def announcing(self, spin_once: Callable[[float], None]) -> Callable[[float], None]:
+        """``spin_once`` that, for a follower, repeats its initial output every ANNOUNCE_S while the run's
+        step 0 is still ahead (stamped now, before the run): its first can miss a peer whose reader had not
+        matched its writer yet (seen in CI: the plant then waited for it in vain)."""
+        if self.is_clock_source:
+            return spin_once
+        last = [time.monotonic()]
+
+        def spin(timeout_s: float) -> None:
+            now, step = time.monotonic(), self.grid_step_now()
+            if now - last[0] >= ANNOUNCE_S and (self.origin_step is None or step < self.origin_step):
+                last[0] = now
+                self.publish_step(step, None)
+            spin_once(timeout_s)
+        return spin
 
     def heard_every_input(self) -> bool:
         """Start-up of the clock source: a first sample on every input (its peers are up and publish), so

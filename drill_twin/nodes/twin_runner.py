@@ -65,7 +65,7 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
     else:
         # realtime start-up: observers first; then every follower's initial output, the clock source's step 0
         # once it heard them all (every peer is up), and the clocks together; a follower publishes its initial
-        # output before it waits for its peers' samples, so none deadlocks
+        # output before it waits for its peers' samples (and again until the run starts), so none deadlocks
         for node in nodes:
             node.wait_until(node.start_gate_open, node.start_gate_waiting_for, spin, stopped)
         for node in sorted(nodes, key=lambda n: n.is_clock_source):
@@ -73,7 +73,7 @@ def _loop(nodes: list[TwinNode], spin, stopped) -> None:
                 node.wait_for_peers(spin, stopped)
             node.start()
         for node in nodes:
-            node.wait_until(node.has_all_first_samples, node.missing_first_samples, spin, stopped)
+            node.wait_until(node.has_all_first_samples, node.missing_first_samples, node.announcing(spin), stopped)
         for node in nodes:
             node.restart_clock()
         _realtime_scheduling(nodes)
