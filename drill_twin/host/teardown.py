@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 ENDED = 'drill_twin: the body ended with exit code {code}; tearing down'
-_ENDED = re.compile(r'drill_twin: the body ended with exit code (\d+); tearing down$')
+_ENDED = re.compile(re.escape(ENDED).replace(re.escape('{code}'), r'(\d+)') + '$')
 WATCHDOG = re.compile(r'Timeout \((\d+:\d\d:\d\d)[.\d]*\)!$')   # faulthandler's dump, first line
 FRAME = re.compile(r'File "([^"]+)", line (\d+) in (\S+)$')
 
@@ -24,6 +24,7 @@ FRAME = re.compile(r'File "([^"]+)", line (\d+) in (\S+)$')
 class Hang:
     """A tear-down that the watchdog ended."""
 
+    at_line: int            # where the watchdog's dump begins among the log lines
     duration: str           # h:mm:ss
     body_code: int | None   # the body's exit code, if it said (None: it did not)
     where: str              # the innermost frame of the first thread dumped, e.g. "destroy_node (rclpy/node.py:1965)"
@@ -38,10 +39,15 @@ def hung(lines: Sequence[str]) -> Hang | None:
             frame = next((f for f in map(FRAME.search, lines[i + 1:]) if f), None)
             where = '' if frame is None else \
                 f"{frame.group(3)} ({'/'.join(frame.group(1).split('/')[-2:])}:{frame.group(2)})"
-            return Hang(m.group(1), ended[-1] if ended else None, where)
+            return Hang(i, m.group(1), ended[-1] if ended else None, where)
     return None
 
 
 def ended_cleanly(lines: Sequence[str]) -> bool:
     """Did the body say it ended with exit code 0 (its tear-down may still be running)?"""
     return any(ln.strip() == ENDED.format(code=0) for ln in lines)
+
+
+def is_ended_line(line: str) -> bool:
+    """Is ``line`` the body's ENDED line (any exit code)?"""
+    return _ENDED.match(line.strip()) is not None

@@ -45,9 +45,9 @@ def last_error(log: Path, levels: tuple[str, ...] = ('ERROR',)) -> str:
         return '(no log)'
     hang = teardown.hung(lines)
     if hang is not None:
-        lines = lines[:next(i for i in range(len(lines) - 1, -1, -1) if teardown.WATCHDOG.match(lines[i]))]
+        lines = lines[:hang.at_line]
     errors = [ln for ln in lines if any(level in ln for level in levels) or ln.startswith('error')]
-    said = (errors or [ln for ln in lines if not ln.startswith('drill_twin: the body ended')] or ['(no output)'])[-1]
+    said = (errors or [ln for ln in lines if not teardown.is_ended_line(ln)] or ['(no output)'])[-1]
     if hang is None:
         return said
     tear_down = f'its tear-down hung for {hang.duration}' + (f' in {hang.where}' if hang.where else '') + \
