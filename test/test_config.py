@@ -97,6 +97,11 @@ def test_docs_interface_table_is_current():
     assert generated('docs/interface.md', 'interface') == interface_table(), f'docs/interface.md {STALE}'
 
 
+def test_docs_layer_table_is_current():
+    from drill_twin.cli.docs import layer_table
+    assert generated('docs/architecture.md', 'layers') == layer_table(), f'docs/architecture.md {STALE}'
+
+
 def test_readme_verb_table_and_cli_reference_are_current():
     from drill_twin.cli.docs import cli_reference, cli_table
     assert generated('README.md', 'cli-verbs') == cli_table(), f'README.md {STALE}'

@@ -111,7 +111,7 @@ def test_setpoint_profiles():
 
 def test_every_mode_follows_the_setpoint_ramp_and_torque_limit():
     """Omega_ref used rises at setpoint_ramp; each mode's command stays within the limit."""
-    for mode in ('pi', 'soft_torque', 'z_torque', 'lqr'):
+    for mode in ('pi', 'soft_torque', 'z_torque', 'lqr', 'lqg'):
         ctrl = Controller(ControllerParams(mode=mode, setpoint_ramp=1.0, torque_min=-10000.0, torque_max=10000.0),
                           SetpointParams(setpoint_values=(10.0,)), 0.01)
         refs, commands = [], []

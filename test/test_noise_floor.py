@@ -63,3 +63,12 @@ def test_the_oracles_loop_is_stable():
     o = design(S, HARD_ROCK, 1.0, 0.01, 0.05)
     assert math.isfinite(predicted_std(o, 0.05))
     assert information_bound(S, HARD_ROCK, 1.0, 0.01, 0.05).shape == (3, 3)
+
+
+def test_the_twins_latency_costs_the_oracle_little():
+    """In the twin a controller's command reaches the plant two samples after the measurement it was made
+    from (controller -> drive -> plant), one more than the oracle assumes: designed for it, the oracle's
+    Omega1 std grows by under 2 % (measured 0.3 % at 2 rad/s)."""
+    prompt, late = floor(2.0, 1.0), floor(2.0, 1.0, delay=2)
+    assert late.omega1_std_rad_s == pytest.approx(prompt.omega1_std_rad_s, rel=0.02), (prompt, late)
+    assert late.omega1_std_rad_s < 1.2 * late.bound_std_rad_s

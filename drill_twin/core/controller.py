@@ -7,7 +7,7 @@ pi (the paper's; uses the TRUE bit speed Omega1, as the paper assumes it is meas
 
 e = Omega_ref - Omega1 by default (the stabilising sign); ``error_sign = -1`` gives the paper's
 printed e = Omega1 - Omega_ref. open_loop is the paper's Fig. 5 (T2 = C2 Omega_ref). soft_torque,
-z_torque and lqr use surface signals only (see their kernels).
+z_torque, lqr (see their kernels) and lqg (:mod:`drill_twin.core.lqg`) use surface signals only.
 
 Common to every mode: Omega_ref follows the setpoint profile at most ``setpoint_ramp`` fast; the
 command is clamped to [torque_min, torque_max]; the integrator stops while the command is clamped or
@@ -16,19 +16,25 @@ further (anti-windup); it is reset when the setpoint steps to zero.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from .lqg import STATE as LQG_NAMES
+from .lqg import STATE_SIZE as LQG_STATE
+from .lqg import lqg_command, lqg_predict, lqg_start, schedule
 from .control_laws import (lqr_gains, lqr_law, soft_torque_law, string_impedance, top_torque_estimate,
                            z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
 from .device import Command, Device, Records, Signal, slots
 from .jit import device_kernel, kernel
+from .friction import FrictionParams
 from .plant import SPEED_BOUND, TORQUE_BOUND, DrillstringParams
 from .setpoint import SetpointParams, setpoint_at
 
 __all__ = ['CONTROLLER', 'CONTROLLER_MODES', 'ERROR_SIGNS', 'ControllerParams', 'controller_update']
 
-PI, OPEN_LOOP, SOFT_TORQUE, Z_TORQUE, LQR = range(5)
+PI, OPEN_LOOP, SOFT_TORQUE, Z_TORQUE, LQR, LQG = range(6)
 
 
 @kernel
@@ -63,16 +69,18 @@ def integrate(integral, e, raw, shortfall, dt, torque_min, torque_max, tolerance
 
 
 # --- the device's vectors, by name: x (state), u (inputs, in the wiring's order), p (parameters: the HEAD
-#     values below, then n, setpoint_times[n], setpoint_values[n])
+#     values below, then n, setpoint_times[n], setpoint_values[n], then lqg's gain table)
 STATE = ('integral', 't2_command', 'omega_ref', 'setpoint_target', 'command_1', 'command_2', 'command_3',
-         'omega2_hat', 'string_torque_top', 'string_torque_mean', 't_lob_hat_slow')
+         'omega2_hat', 'string_torque_top', 'string_torque_mean', 't_lob_hat_slow') + LQG_NAMES + (
+             'lqg_target', 'lqg_engaged', 'lqg_calm_s')
 INPUTS = ('omega1', 't_lob_hat', 'omega1_hat', 'string_torque_hat', 'omega2_measured', 't2_measured',
           'twist_rate_hat')
 HEAD_NAMES = ('dt', 'kp', 'ki', 'c2_feedforward', 'torque_min', 'torque_max', 'mode', 'error_sign',
               'friction_compensation', 'linear_setpoint', 'override', 'override_value', 'setpoint_ramp',
               'saturation_tolerance', 'soft_kp', 'soft_ki', 'z_impedance', 'z_speed_gain', 'z_bandwidth',
               'z_mean_time_constant', 'j2', 'c2', 'c1', 'k', 'lqr_k_twist', 'lqr_k_omega1', 'lqr_k_omega2',
-              'lqr_k_integral', 'lqr_friction_time_constant', 'lqr_twist_holds_friction', 'lqr_omega2_estimate')
+              'lqr_k_integral', 'lqr_friction_time_constant', 'lqr_twist_holds_friction', 'lqr_omega2_estimate',
+              'lqg_grid_step', 'lqg_grid_points', 'lqg_handover_band', 'lqg_handover_s', 'lqg_sigma2', 'lqg_q_bias')
 X, U = slots(STATE), slots(INPUTS)
 P = slots(HEAD_NAMES + ('setpoint_count',))
 HEAD = len(HEAD_NAMES)
@@ -81,7 +89,7 @@ HEAD = len(HEAD_NAMES)
 def pack(records: Records, dt: float) -> np.ndarray:
     c, sp, s = records[ControllerParams], records[SetpointParams], records[DrillstringParams]
     gains = lqr_gains(s.j1, s.j2, s.c1, s.c2, s.k, c.lqr_design_slope, dt, c.lqr_q_twist, c.lqr_q_omega1,
-                      c.lqr_q_omega2, c.lqr_q_integral, c.lqr_torque_scale) if c.mode == 'lqr' else (0.0,) * 4
+                      c.lqr_q_omega2, c.lqr_q_integral, c.lqr_torque_scale) if c.mode in ('lqr', 'lqg') else (0.0,) * 4
     head = dict(
         dt=dt, kp=c.kp, ki=c.ki, c2_feedforward=c.c2_feedforward, torque_min=c.torque_min,
         torque_max=c.torque_max, mode=float(CONTROLLER_MODES.index(c.mode)),
@@ -93,10 +101,27 @@ def pack(records: Records, dt: float) -> np.ndarray:
         z_speed_gain=c.z_speed_gain, z_bandwidth=c.z_bandwidth, z_mean_time_constant=c.z_mean_time_constant,
         j2=s.j2, c2=s.c2, c1=s.c1, k=s.k, lqr_k_twist=gains[0], lqr_k_omega1=gains[1], lqr_k_omega2=gains[2],
         lqr_k_integral=gains[3], lqr_friction_time_constant=c.lqr_friction_time_constant,
-        lqr_twist_holds_friction=float(c.lqr_twist_holds_friction), lqr_omega2_estimate=float(c.lqr_omega2_estimate))
+        lqr_twist_holds_friction=float(c.lqr_twist_holds_friction), lqr_omega2_estimate=float(c.lqr_omega2_estimate),
+        lqg_grid_step=c.lqg_grid_step, lqg_grid_points=float(lqg_points(c)),
+        lqg_handover_band=c.lqg_handover_band, lqg_handover_s=c.lqg_handover_s,
+        lqg_sigma2=c.lqg_sigma_omega2 ** 2, lqg_q_bias=c.lqg_bias_rate ** 2 * dt)
     assert tuple(head) == HEAD_NAMES
-    return np.array(tuple(head.values()) + (float(len(sp.setpoint_times)),) + tuple(sp.setpoint_times)
-                    + tuple(sp.setpoint_values))
+    table = lqg_table(s, c, dt) if c.mode == 'lqg' else np.zeros(0)
+    return np.concatenate((tuple(head.values()), (float(len(sp.setpoint_times)),), sp.setpoint_times,
+                           sp.setpoint_values, table))
+
+
+def lqg_points(c: ControllerParams) -> int:
+    """Grid points of lqg's schedule: Omega_ref = 0 to lqg_grid_max (at least two points)."""
+    return max(2, int(math.ceil(c.lqg_grid_max / c.lqg_grid_step - 1e-9)) + 1)
+
+
+def lqg_table(s: DrillstringParams, c: ControllerParams, dt: float) -> np.ndarray:
+    """lqg's gain table, designed on the nominal rock (Table 1's, T_d scaled by lqg_design_t_d_scale)."""
+    rock = FrictionParams()
+    return schedule(s.j1, s.j2, s.c1, s.c2, s.k, rock.t_d * c.lqg_design_t_d_scale, rock.alpha1, rock.alpha2,
+                    rock.alpha3, dt, c.lqg_torque_weight, c.lqg_grid_step,
+                    lqg_points(c))
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
@@ -124,6 +149,66 @@ def reference(t, x, p):
     if step <= 0.0:
         return target
     return x[X.omega_ref] + min(step, max(-step, target - x[X.omega_ref]))
+
+
+@kernel
+def lqr_command(x, u, p, ref, compensate):
+    """lqr's raw command [N m] (its slow friction estimate advanced in ``x``)."""
+    # the observer's Omega2_hat (Omega1_hat + twist rate), or the measured one
+    omega2 = u[U.omega1_hat] + u[U.twist_rate_hat] if p[P.lqr_omega2_estimate] != 0.0 else u[U.omega2_measured]
+    x[X.t_lob_hat_slow] += (u[U.t_lob_hat] - x[X.t_lob_hat_slow]) * min(1.0, p[P.dt] / p[P.lqr_friction_time_constant])
+    friction = x[X.t_lob_hat_slow] if compensate else 0.0
+    return lqr_law(x[X.integral], ref, u[U.omega1_hat], u[U.string_torque_hat], omega2, friction,
+                   friction if p[P.lqr_twist_holds_friction] != 0.0 else 0.0, p[P.c1], p[P.c2_feedforward],
+                   p[P.k], p[P.lqr_k_twist], p[P.lqr_k_omega1], p[P.lqr_k_omega2], p[P.lqr_k_integral])
+
+
+@kernel
+def lqg_table_of(p):
+    """lqg's gain table: the parameter vector after the setpoint profile."""
+    return p[P.setpoint_count + 1 + 2 * int(p[P.setpoint_count]):]
+
+
+@kernel
+def lqg_estimate(x):
+    """lqg's estimate and its covariance in the state vector."""
+    return x[X.lqg_twist:X.lqg_twist + LQG_STATE]
+
+
+@kernel
+def lqg_mode(x, u, p, ref, lqr_error, lqr_raw, t_min, t_max):
+    """lqg's (integrator error, raw command): lqr's until the handover, lqg's after it; back to lqr (and a new
+    handover later) as soon as lqg's command leaves [t_min, t_max]: a rig far from the linear one it was
+    designed on."""
+    handover(x, u, p, ref)
+    if x[X.lqg_engaged] == 0.0:
+        return lqr_error, lqr_raw
+    candidate = lqg_command(lqg_estimate(x), lqg_table_of(p), p[P.lqg_grid_step], int(p[P.lqg_grid_points]), ref,
+                            u[U.omega2_measured], p[P.lqg_sigma2])
+    if candidate < t_min or candidate > t_max:
+        x[X.lqg_engaged], x[X.lqg_calm_s] = 0.0, 0.0
+        return lqr_error, lqr_raw
+    return 0.0, candidate
+
+
+@kernel
+def handover(x, u, p, ref):
+    """lqg commands once Omega_ref has reached its target and the observer's bit speed has stayed within
+    lqg_handover_band of it for lqg_handover_s, its estimate started from the observer's then; lqr until
+    then, and again from a new setpoint target on."""
+    target = x[X.setpoint_target]
+    if target != x[X.lqg_target]:
+        x[X.lqg_target], x[X.lqg_engaged], x[X.lqg_calm_s] = target, 0.0, 0.0
+    if x[X.lqg_engaged] != 0.0:
+        return
+    calm = abs(ref - target) <= 1e-9 * max(1.0, abs(target)) and \
+        abs(u[U.omega1_hat] - ref) <= p[P.lqg_handover_band] * abs(ref)
+    x[X.lqg_calm_s] = x[X.lqg_calm_s] + p[P.dt] if calm else 0.0
+    if x[X.lqg_calm_s] >= p[P.lqg_handover_s]:
+        x[X.lqg_engaged] = 1.0
+        lqg_start(lqg_estimate(x), lqg_table_of(p), p[P.lqg_grid_step],
+                  int(p[P.lqg_grid_points]), ref, p[P.k], p[P.c1], u[U.omega1_hat], u[U.string_torque_hat] / p[P.k],
+                  u[U.twist_rate_hat], x[X.t_lob_hat_slow], x[X.command_1], x[X.command_2])
 
 
 @device_kernel
@@ -157,17 +242,14 @@ def update(t, x, u, p):
                                p[P.z_impedance], p[P.z_speed_gain], p[P.c2_feedforward], p[P.j2])
         else:
             e = ref - u[U.omega1_hat]
-            # the observer's Omega2_hat (Omega1_hat + twist rate), or the measured one
-            omega2 = u[U.omega1_hat] + u[U.twist_rate_hat] if p[P.lqr_omega2_estimate] != 0.0 \
-                else u[U.omega2_measured]
-            x[X.t_lob_hat_slow] += (u[U.t_lob_hat] - x[X.t_lob_hat_slow]) * \
-                min(1.0, dt / p[P.lqr_friction_time_constant])
-            friction = x[X.t_lob_hat_slow] if compensate else 0.0
-            raw = lqr_law(x[X.integral], ref, u[U.omega1_hat], u[U.string_torque_hat], omega2, friction,
-                          friction if p[P.lqr_twist_holds_friction] != 0.0 else 0.0, p[P.c1], p[P.c2_feedforward],
-                          p[P.k], p[P.lqr_k_twist], p[P.lqr_k_omega1], p[P.lqr_k_omega2], p[P.lqr_k_integral])
+            raw = lqr_command(x, u, p, ref, compensate)
+            if mode == LQG:
+                e, raw = lqg_mode(x, u, p, ref, e, raw, t_min, t_max)
         command = min(t_max, max(t_min, raw))
         integral = integrate(x[X.integral], e, raw, shortfall, dt, t_min, t_max, p[P.saturation_tolerance])
+        if mode == LQG and x[X.lqg_engaged] != 0.0:
+            lqg_predict(lqg_estimate(x), lqg_table_of(p), p[P.lqg_grid_step], int(p[P.lqg_grid_points]), ref, command,
+                        p[P.lqg_q_bias])
     x[X.integral] = integral
     x[X.command_3] = x[X.command_2]
     x[X.command_2] = x[X.command_1]

@@ -16,7 +16,7 @@ class ControllerParams:
     """Speed controller: mode, the paper's PI, common limits, and each surface-only law's tuning."""
 
     mode: str = param('pi', '-', "'pi': the paper's T2 = C2 Omega_ref + u on the true Omega1; 'open_loop': "
-                      "T2 = C2 Omega_ref (paper Fig. 5); 'soft_torque', 'z_torque', 'lqr': surface-only laws",
+                      "T2 = C2 Omega_ref (paper Fig. 5); 'soft_torque', 'z_torque', 'lqr', 'lqg': surface-only laws",
                       'seed, Sections 4-5; surface-only laws: design', choices=CONTROLLER_MODES, runtime=True)
     kp: float = param(2.0, 'N m s/rad', 'k_p: proportional gain (at most 1e6: 1 rad/s of error would then ask 70x '
                       "the drive's 14.4 kN m)", 'seed, Section 5', min=0.0, max=1e6, runtime=True)
@@ -75,6 +75,27 @@ class ControllerParams:
                                       runtime=True)
     lqr_torque_scale: float = param(1000.0, 'N m', 'lqr: torque that costs as much as a unit state error',
                                     'chosen (studies)', min=0.0, min_exclusive=True)
+
+    lqg_bias_rate: float = param(0.1, 'N m/s^0.5', 'lqg: random walk its estimate of the rock\'s misfit torque '
+                                 'is allowed (larger: follows a wrong rock faster, passes more noise to the bit)',
+                                 'chosen (studies)', min=0.0, min_exclusive=True, max=1e5)
+    lqg_torque_weight: float = param(1e-9, '1/(N m)^2', 'lqg: LQR weight on torque against the bit speed error '
+                                     '[s^2/rad^2] (small: nearly free torque, as the oracle)', 'chosen (studies)',
+                                     min=0.0, min_exclusive=True, max=1.0)
+    lqg_sigma_omega2: float = param(0.05, 'rad/s', 'lqg: table speed noise a sample its Kalman filter assumes',
+                                    'the studies\' noise', min=0.0, min_exclusive=True, max=100.0)
+    lqg_design_t_d_scale: float = param(1.0, '-', "lqg: the rock it is designed on, as a multiple of Table 1's T_d "
+                                        '(it never reads the twin\'s rock)', 'Table 1 (nominal)', min=0.0,
+                                        min_exclusive=True, max=100.0)
+    lqg_grid_step: float = param(0.1, 'rad/s', 'lqg: spacing of the Omega_ref grid its gains are scheduled on',
+                                 'chosen', min=0.001, max=10.0)
+    lqg_grid_max: float = param(20.0, 'rad/s', 'lqg: highest Omega_ref of its grid (above it, its gains there)',
+                                'chosen', min=0.0, min_exclusive=True, max=200.0)
+    lqg_handover_band: float = param(0.5, '-', "lqg: it takes over from lqr once the observer's Omega1_hat stays "
+                                     'within this share of the reached Omega_ref ...', 'chosen (studies)',
+                                     min=0.0, max=1.0, runtime=True)
+    lqg_handover_s: float = param(5.0, 's', '... for this long (lqr again from a new setpoint target on)',
+                                  'chosen (studies)', min=0.0, max=1e4, runtime=True)
 
     def check(self) -> None:
         if not self.torque_min < self.torque_max:

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..analysis.metrics import stick_slip_severity
 from ..core.friction import FrictionParams, t_lob, t_lob_slope
+from ..core.lqg import design_point
 from ..core.noise import NoiseParams
 from ..core.observer import string_model
 from ..core.plant import PLANT, DrillstringParams, InitialState
@@ -57,28 +58,14 @@ def operating_point(s: DrillstringParams, rock: FrictionParams, omega_ref: float
 
 
 def design(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
-           rho: float = 1e-9) -> Oracle:
+           rho: float = 1e-9, delay: int = 1) -> Oracle:
     """The oracle at ``omega_ref`` on ``rock``: a steady-state Kalman filter on Omega2 measured with
-    ``sigma_omega2`` a sample, and LQR on Omega1 alone with torque weight ``rho``, sample time ``dt``."""
-    from scipy.linalg import solve_discrete_are
+    ``sigma_omega2`` a sample, and LQR on Omega1 alone with torque weight ``rho``, sample time ``dt``; its
+    command reaches the plant ``delay`` samples after the measurement it was made from (1: at once; the
+    twin's nodes: 2, :data:`drill_twin.core.lqg.DELAY`). The design is lqg's, on the true rock."""
     slope, twist, torque = operating_point(s, rock, omega_ref)
-    a, b = string_model(s.j1, s.j2, s.c1 + slope, s.c2, s.k, dt)
-    f = np.zeros((5, 5))
-    f[:4, :4], f[:4, 4] = a, b[:, 0]       # the plant sees the command sent one step before
-    g = np.zeros((5, 1))
-    g[4, 0] = 1.0
-    c = np.zeros((1, 5))
-    c[0, 2] = 1.0
-    q = np.eye(5) * 1e-14
-    q[3, 3] += BIAS_RATE ** 2 * dt
-    p = solve_discrete_are(f.T, c.T, q, np.array([[sigma_omega2 ** 2]]))
-    gain = (p @ c.T / (c @ p @ c.T + sigma_omega2 ** 2))[:, 0]
-    fc = f.copy()
-    fc[3, 3] = 0.999                        # T_lob is not controllable: let the cost forget it
-    qc = np.eye(5) * 1e-12
-    qc[1, 1] = 1.0                          # the bit speed is what counts
-    x = solve_discrete_are(fc, g, qc, np.array([[rho]]))
-    k = np.linalg.solve(rho + g.T @ x @ g, g.T @ x @ fc)[0]
+    f, g, gain, k = design_point(s.j1, s.j2, s.c1, s.c2, s.k, slope, dt, sigma_omega2, BIAS_RATE, rho, delay,
+                                 forget=0.999)
     return Oracle(f, g, gain, k, omega_ref, twist, torque)
 
 
@@ -112,17 +99,17 @@ def simulate(o: Oracle, s: DrillstringParams, rock: FrictionParams, dt: float, s
     i_w1, i_y = PLANT.output_names.index('omega1'), PLANT.output_names.index('omega2_measured')
     f, g, gain, k = o.f, o.g[:, 0], o.gain, o.k
     x_hat = np.zeros(f.shape[0])
-    sent = 0.0                               # the command of the step before: what the plant gets now
+    sent = [0.0] * (f.shape[0] - 4)          # the commands not applied yet, oldest last: what the plant gets now
     n = int(round(duration_s / dt))
     omega1 = np.empty(n)
     for i in range(n):
         u = -float(k @ x_hat)
-        y = plant.step(i * dt, (o.torque + sent,))
+        y = plant.step(i * dt, (o.torque + sent.pop(),))
         if not math.isfinite(y[i_w1]) or abs(y[i_w1]) > 1e3:
             return omega1[:i]
         pred = f @ x_hat + g * u
         x_hat = pred + gain * (y[i_y] - o.omega_ref - pred[2])
-        sent = u
+        sent.insert(0, u)
         omega1[i] = y[i_w1]
     return omega1
 
@@ -184,9 +171,10 @@ class Floor:
 
 def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_hz: float = 100.0,
           seeds: tuple[int, ...] = (1, 2, 3), duration_s: float = 150.0,
-          s: DrillstringParams = DrillstringParams(), nominal: FrictionParams = FrictionParams()) -> Floor:
+          s: DrillstringParams = DrillstringParams(), nominal: FrictionParams = FrictionParams(),
+          delay: int = 1) -> Floor:
     """The least stick-slip severity (the study's metric, last LATE_S of ``duration_s``) of the oracle at
-    one cell: the best of its designs ``RHOS`` by worst seed."""
+    one cell: the best of its designs ``RHOS`` by worst seed; ``delay`` as :func:`design`'s."""
     rock = replace(nominal, t_d=nominal.t_d * t_d_scale)
     dt = 1.0 / rate_hz
     late = int(round(LATE_S / dt))
@@ -195,7 +183,7 @@ def floor(omega_ref: float, t_d_scale: float, sigma_omega2: float = 0.05, rate_h
     spread = (float(np.median(windows)), float(np.mean(windows < SEVERITY_MAX)))
     best: Floor | None = None
     for rho in RHOS:
-        o = design(s, rock, omega_ref, dt, sigma_omega2, rho)
+        o = design(s, rock, omega_ref, dt, sigma_omega2, rho, delay)
         runs = [simulate(o, s, rock, dt, sigma_omega2, seed, duration_s) for seed in seeds]
         full = all(r.size == int(round(duration_s / dt)) for r in runs)
         sev = [abs(stick_slip_severity(r[-late:])) if full else math.inf for r in runs]

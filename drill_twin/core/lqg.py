@@ -1,0 +1,198 @@
+"""lqg: a surface-only minimum-variance law that knows neither the rock's T_d nor its friction slope.
+
+It is the oracle of :mod:`drill_twin.study.noise_floor` made honest: LQR on the bit speed with nearly free
+torque, on a Kalman filter of the measured table speed, but
+
+- designed on the *nominal* rock (Table 1's T_d, or ``lqg_design_t_d_scale`` times it), linearised at each
+  Omega_ref of a grid; the gains in use are those of the Omega_ref in use, linearly between grid points;
+- the rock's misfit (its other T_d and slope, the drive's lag) is left to one estimated state, a torque on
+  the bit modelled as a random walk of ``lqg_bias_rate`` N m/s^0.5, which the LQR cancels;
+- on the twin's latency: its command reaches the plant two samples later (one per hop: controller -> drive
+  -> plant, the Jacobi schedule) and the table speed it reads is one sample old; its own commands are the
+  known input (the drive follows them within a sample), not the noisy T2 measured;
+- where it is linear: lqr (:mod:`drill_twin.core.control_laws`) brings the rig up to speed. lqg takes over
+  once Omega_ref has reached its target and the observer's Omega1_hat has stayed within
+  ``lqg_handover_band`` of it for ``lqg_handover_s``; its estimate then starts from the observer's, with the
+  covariance START_SPREAD, and its filter is time-varying from there (the steady-state filter's slowest
+  error mode takes about 28 s to decay at 3 rad/s: most of a 150 s run). A command beyond the torque limits
+  hands back to lqr: its gains (2-10e4 N m per rad/s) saturate far from the rig it was designed on.
+
+Model, per sample dt at the operating point (deviations from the nominal rock's equilibrium there):
+z = (twist, Omega1, Omega2, T_bias, c_k-1, c_k-2), z+ = F z + G c, y = Omega2 + noise; c = -K z.
+Units: SI (rad, rad/s, N m, s).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .friction import t_lob, t_lob_slope
+from .jit import kernel
+from .observer import string_model
+
+DELAY = 2             # samples from a command to the plant's input (controller -> drive -> plant)
+ESTIMATE = ('twist', 'omega1', 'omega2', 't_bias') + tuple(f'command_{i + 1}' for i in range(DELAY))
+SIZE = len(ESTIMATE)  # twist, Omega1, Omega2, T_bias, then the commands sent but not yet applied, newest first
+STATE = tuple(f'lqg_{n}' for n in ESTIMATE) + tuple(f'lqg_p_{i}' for i in range(SIZE * SIZE))
+STATE_SIZE = len(STATE)   # the estimate and its error covariance P (row-major): the controller's state holds them
+START_SPREAD = (0.1, 0.05, 0.05, 50.0)   # [rad, rad/s, rad/s, N m] the error of the observer's estimate lqg starts from
+FORGET = 0.99999       # lqg's T_bias in its LQR cost, a sample: all but never forgotten, so cancelled
+Q_FLOOR = 1e-14       # the variance every state gains a sample in its filter (as the oracle's)
+ROW = 3 + SIZE * SIZE + SIZE   # a grid point: equilibrium twist and T2, friction slope, F, K
+
+
+def delayed_model(j1: float, j2: float, c1: float, c2: float, k: float, slope: float, dt: float,
+                  delay: int = DELAY) -> tuple[np.ndarray, np.ndarray]:
+    """(F, G): the string linearised with friction slope ``slope`` [N m s/rad] at the bit, T_bias constant, its
+    input ``delay`` samples late: z = (twist, Omega1, Omega2, T_bias, c_k-1 ... c_k-delay), z+ = F z + G c."""
+    a, b = string_model(j1, j2, c1 + slope, c2, k, dt)
+    n = 4 + delay
+    f = np.zeros((n, n))
+    f[:4, :4], f[:4, n - 1] = a, b[:, 0]   # the plant gets the oldest command in the pipe
+    for i in range(4, n - 1):
+        f[i + 1, i] = 1.0                    # the pipe moves on a sample
+    g = np.zeros((n, 1))
+    g[4, 0] = 1.0
+    return f, g
+
+
+def lqr_gain(f: np.ndarray, g: np.ndarray, rho: float, forget: float) -> np.ndarray:
+    """K of the LQR on Omega1 alone with torque weight ``rho`` [1/(N m)^2], the uncontrollable T_bias forgotten
+    at ``forget`` a sample in the cost (1: never; below 1 the law leaves part of T_bias uncancelled)."""
+    from scipy.linalg import solve_discrete_are
+    fc = f.copy()
+    fc[3, 3] = forget
+    qc = np.eye(f.shape[0]) * 1e-12
+    qc[1, 1] = 1.0
+    x = solve_discrete_are(fc, g, qc, np.array([[rho]]))
+    return np.linalg.solve(rho + g.T @ x @ g, g.T @ x @ fc)[0]
+
+
+@lru_cache(maxsize=1024)
+def design_point(j1: float, j2: float, c1: float, c2: float, k: float, slope: float, dt: float,
+                 sigma_omega2: float, bias_rate: float, rho: float, delay: int = DELAY,
+                 forget: float = FORGET) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(F, G, L, K) at one operating point: :func:`delayed_model`, L its steady-state Kalman gain for Omega2
+    measured with ``sigma_omega2`` [rad/s] a sample and T_bias a random walk of ``bias_rate`` [N m/s^0.5],
+    K :func:`lqr_gain`."""
+    from scipy.linalg import solve_discrete_are
+    f, g = delayed_model(j1, j2, c1, c2, k, slope, dt, delay)
+    c = np.zeros((1, f.shape[0]))
+    c[0, 2] = 1.0
+    q = np.eye(f.shape[0]) * Q_FLOOR
+    q[3, 3] += bias_rate ** 2 * dt
+    p = solve_discrete_are(f.T, c.T, q, np.array([[sigma_omega2 ** 2]]))
+    gain = (p @ c.T / (c @ p @ c.T + sigma_omega2 ** 2))[:, 0]
+    return f, g, gain, lqr_gain(f, g, rho, forget)
+
+
+@lru_cache(maxsize=64)
+def schedule(j1: float, j2: float, c1: float, c2: float, k: float, t_d: float, alpha1: float, alpha2: float,
+             alpha3: float, dt: float, rho: float, step: float, points: int) -> np.ndarray:
+    """The gain table, one ROW per Omega_ref = 0, step, ... [rad/s]: the nominal rock's equilibrium twist [rad]
+    and T2 [N m] there, its friction slope [N m s/rad], then F (row-major) of :func:`delayed_model` and K of
+    :func:`lqr_gain` (made once per design in a process: about 0.3 s; the caller must not write to it)."""
+    rows = []
+    for i in range(points):
+        w = i * step
+        twist = (t_lob(w, t_d, alpha1, alpha2, alpha3) + c1 * w) / k
+        slope = t_lob_slope(w, t_d, alpha1, alpha2, alpha3)
+        f, g = delayed_model(j1, j2, c1, c2, k, slope, dt)
+        rows.append(np.concatenate(((twist, c2 * w + k * twist, slope), f.ravel(), lqr_gain(f, g, rho, FORGET))))
+    return np.concatenate(rows)
+
+
+@kernel
+def _at(table, lo, hi, w, j):
+    """Entry ``j`` of a grid row, linearly between the rows at ``lo`` and ``hi``."""
+    return table[lo + j] + w * (table[hi + j] - table[lo + j])
+
+
+@kernel
+def _row(step, points, ref):
+    """(start of the grid row below ``ref``, of the one above, weight of the one above)."""
+    pos = min(max(ref / step, 0.0), points - 1.0)
+    i = min(int(pos), points - 2)
+    return i * ROW, (i + 1) * ROW, pos - i
+
+
+@kernel
+def _equilibrium(j, twist_eq, t2_eq, ref):
+    """Entry ``j`` of the estimate at the nominal equilibrium."""
+    return twist_eq if j == 0 else (ref if j < 3 else (0.0 if j == 3 else t2_eq))
+
+
+@kernel
+def lqg_command(z, table, step, points, ref, omega2_measured, sigma2):
+    """Correct the estimate ``z`` (absolute: twist, Omega1, Omega2, T_bias, c_k-1, c_k-2, then its error
+    covariance P, row-major; in place) with the measured Omega2 (variance ``sigma2`` [(rad/s)^2]); returns the
+    law's command T2_eq - K (z - z_eq) [N m], before any limit."""
+    lo, hi, w = _row(step, points, ref)
+    cov = z[SIZE:SIZE + SIZE * SIZE]
+    spread = cov[2 * SIZE + 2] + sigma2
+    gain = np.empty(SIZE)
+    measured = np.empty(SIZE)        # row 2 of P (Omega2's), before the correction changes it
+    for j in range(SIZE):
+        gain[j] = cov[j * SIZE + 2] / spread
+        measured[j] = cov[2 * SIZE + j]
+    for i in range(SIZE):
+        for j in range(SIZE):
+            cov[i * SIZE + j] -= gain[i] * measured[j]
+    innovation = omega2_measured - z[2]
+    for j in range(SIZE):
+        z[j] += gain[j] * innovation
+    twist_eq, t2_eq = _at(table, lo, hi, w, 0), _at(table, lo, hi, w, 1)
+    u = t2_eq
+    for j in range(SIZE):
+        u -= _at(table, lo, hi, w, 3 + SIZE * SIZE + j) * (z[j] - _equilibrium(j, twist_eq, t2_eq, ref))
+    return u
+
+
+@kernel
+def lqg_predict(z, table, step, points, ref, command, q_bias):
+    """The estimate of the next sample and its P (in place), ``command`` [N m] being what was sent now
+    (``q_bias``: the variance T_bias gains a sample)."""
+    lo, hi, w = _row(step, points, ref)
+    twist_eq, t2_eq = _at(table, lo, hi, w, 0), _at(table, lo, hi, w, 1)
+    f = np.empty((SIZE, SIZE))
+    d = np.empty(SIZE)
+    for r in range(SIZE):
+        d[r] = z[r] - _equilibrium(r, twist_eq, t2_eq, ref)
+        for j in range(SIZE):
+            f[r, j] = _at(table, lo, hi, w, 3 + r * SIZE + j)
+    for r in range(SIZE):
+        acc = 0.0
+        for j in range(SIZE):
+            acc += f[r, j] * d[j]
+        z[r] = acc + _equilibrium(r, twist_eq, t2_eq, ref)
+    z[4] = command                  # G: the new command enters the pipe (F's row 4 is zero)
+    cov = z[SIZE:SIZE + SIZE * SIZE]
+    fp = np.zeros((SIZE, SIZE))      # F P, then P = F P F' + Q
+    for i in range(SIZE):
+        for m in range(SIZE):
+            if f[i, m] != 0.0:
+                for j in range(SIZE):
+                    fp[i, j] += f[i, m] * cov[m * SIZE + j]
+    for i in range(SIZE):
+        for j in range(SIZE):
+            acc = 0.0
+            for m in range(SIZE):
+                acc += fp[i, m] * f[j, m]
+            cov[i * SIZE + j] = acc + (Q_FLOOR + (q_bias if i == 3 else 0.0) if i == j else 0.0)
+
+
+@kernel
+def lqg_start(z, table, step, points, ref, k, c1, omega1, twist, twist_rate, t_lob, command_1, command_2):
+    """The estimate ``z`` (in place) from another estimator's bit speed [rad/s], twist [rad], twist rate
+    [rad/s] and T_lob [N m], and the two commands last sent [N m]: T_bias is what T_lob has beyond the nominal
+    rock's linearisation; P from START_SPREAD."""
+    lo, hi, w = _row(step, points, ref)
+    t_lob_nominal = k * _at(table, lo, hi, w, 0) - c1 * ref
+    z[0], z[1], z[2] = twist, omega1, omega1 + twist_rate
+    z[3] = t_lob - t_lob_nominal - _at(table, lo, hi, w, 2) * (omega1 - ref)
+    z[4], z[5] = command_1, command_2
+    for i in range(SIZE * SIZE):
+        z[SIZE + i] = 0.0
+    for i in range(4):
+        z[SIZE + i * SIZE + i] = START_SPREAD[i] ** 2
