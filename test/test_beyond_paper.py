@@ -164,7 +164,8 @@ def test_lqr_settles_the_bit_to_5_percent_of_10_rad_s_within_15_s():
 
 
 @pytest.mark.parametrize('controller, compensator, t_d_scale, omega_ref', [
-    ('lqg', 'observer', 1.0, 2.0), ('z_torque', 'model', 0.7, 3.0), ('soft_torque', 'observer', 1.0, 8.0)])
+    ('lqr', 'observer', 1.3, 5.0), ('lqg', 'observer', 1.0, 2.0), ('z_torque', 'model', 0.7, 3.0),
+    ('soft_torque', 'observer', 1.0, 8.0)])
 def test_study_cells_through_four_processes_equal_the_monolithic_cells(tmp_path, ros_domain, controller,
                                                                        compensator, t_d_scale, omega_ref):
     """Map cells as the study runs them (noise on, its seed and limits), their first 50 s (of 150: the same

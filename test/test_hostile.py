@@ -278,8 +278,15 @@ def test_a_killed_node_is_reported_and_the_drive_comes_to_its_safe_state(ros_dom
         ramp_s = before / DriveParams().safe_torque_ramp
         stopping = victim in ('controller', 'friction_compensator')   # the drive still has the speed
         wait_s = STOP_WAIT_S if stopping else ramp_s + 3.0
-        while time.monotonic() < killed + wait_s:
+
+        def stopped() -> bool:   # a controlled stop: the table at rest and the torque released for 1 s
+            now = time.monotonic()
+            recent = [abs(v) for t, v in torque if t > now - 1.0]
+            return (stopping and now > killed + 1.2 and bool(speeds) and abs(speeds[-1][1]) < 0.05
+                    and len(recent) > 50 and max(recent) < 100.0)
+        while time.monotonic() < killed + wait_s and not stopped():
             executor.spin_once(timeout_sec=0.05)
+        ended = time.monotonic()
         assert set(dead_at) >= reporters, dead_at
         for name in reporters:   # dead after dead_after_steps (5) missed steps, published at once
             late_report[name] = dead_at[name] - killed
@@ -287,7 +294,7 @@ def test_a_killed_node_is_reported_and_the_drive_comes_to_its_safe_state(ros_dom
             table = [w2 for t, w2, _w1 in speeds if t > killed]
             bit = [w1 for t, _w2, w1 in speeds if t > killed]
             assert min(table) > -1.0 and min(bit) > -1.0, f'backspin: table {min(table):.2f}, bit {min(bit):.2f} rad/s'
-            last = [abs(v) for t, v in torque if t > killed + wait_s - 1.0]
+            last = [abs(v) for t, v in torque if t > ended - 1.0]
             assert last and max(last) < 100.0, f'torque {max(last) if last else None} N m at the end'
             one_s = [w2 for t, w2, _w1 in speeds if killed + 1.0 < t < killed + 1.2]
             assert one_s and min(one_s) > 5.0, 'a cut, not a controlled stop: the table lost speed at once'

@@ -1,6 +1,6 @@
 """lqg, the surface-only law designed on the nominal rock: where the oracle (which knows the rock) reaches the
 information bound, lqg does too and lqr does not; it commands exactly as lqr until the rig is at speed; on a
-rock it cannot hold it hands back to lqr instead of running away; its gains never read the rig's rock."""
+rock it cannot hold it hands back to lqr instead of running away; it needs no friction estimate."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -8,9 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drill_twin.core.controller import CONTROLLER
+from drill_twin.core.controller import X
+from drill_twin.core.controller_params import ControllerParams
 from drill_twin.core.friction import FrictionParams
 from drill_twin.core.twin import run_monolithic
+from drill_twin.core.wiring import TWIN
 from drill_twin.study.cells import LATE_S, cell_config
 from drill_twin.study.score import bound_std
 from drill_twin.study.spec import Cell, parse
@@ -29,7 +31,7 @@ def late_std(law: str, omega_ref: float, t_d_scale: float, seed: int) -> float:
 @pytest.mark.parametrize('omega_ref, t_d_scale', [(0.5, 1.0), (2.0, 0.85), (2.5, 1.15)])
 def test_lqg_is_within_1_3_of_the_bound_where_lqr_is_not(omega_ref, t_d_scale):
     """Median over five noise seeds of Omega1's std over the last 50 s, against the information bound
-    (tested on its own in test_noise_floor). Measured 2026-12-18: lqg 1.07, 1.13, 1.07; lqr 1.89, 1.53, 1.88."""
+    (tested on its own in test_noise_floor). Measured 2026-12-18: lqg 1.06, 1.13, 1.06; lqr 1.89, 1.53, 1.88."""
     bound = bound_std(SPEC, omega_ref, t_d_scale)
     lqg = np.median([late_std('lqg', omega_ref, t_d_scale, s) for s in SEEDS]) / bound
     lqr = np.median([late_std('lqr', omega_ref, t_d_scale, s) for s in SEEDS]) / bound
@@ -47,25 +49,105 @@ def test_lqg_commands_as_lqr_until_the_rig_is_at_speed_then_its_own():
     assert not np.array_equal(lqg.t2_command[same:same + 500], lqr.t2_command[same:same + 500])
 
 
-def test_on_a_rock_it_cannot_hold_lqg_hands_back_to_lqr_instead_of_running_away():
+def stepped(cfg, steps: int, switches: dict[int, dict] | None = None) -> np.ndarray:
+    """The twin's devices stepped one by one in the monolithic loop's Jacobi order (each reads the others'
+    outputs of the step before), with the controller's parameters changed at given steps: per step
+    (omega1, t2_command, lqg_engaged)."""
+    records = cfg.device_records(TWIN)
+    states = {n: TWIN.devices[n].instance(records[n], 0.01) for n in TWIN.names}
+    signals = {name: float(v) for n in TWIN.names for name, v in zip(states[n].device.output_names, states[n].y)}
+    log = np.empty((steps, 3))
+    for k in range(steps):
+        if k in (switches or {}):
+            changed = dict(states['controller'].records)
+            changed[ControllerParams] = replace(changed[ControllerParams], **switches[k])
+            states['controller'].set_records(changed)
+        signals = {name: float(v) for n in TWIN.names
+                   for name, v in zip(states[n].device.output_names,
+                                      states[n].step(k * 0.01, [signals[s] for s in TWIN.sources(n)]))}
+        log[k] = signals['omega1'], signals['t2_command'], states['controller'].x[X.lqg_engaged]
+    return log
+
+
+def test_the_stepped_devices_are_the_monolithic_loop():
+    cfg = cell_config(SPEC, Cell(0, 2.0, 1.0, 'lqg', 'observer', 1.0, True))
+    assert stepped(cfg, 1500)[:, 1].tobytes() == run_monolithic(cfg, steps=1500).t2_command[1:].tobytes()
+
+
+def test_on_a_rock_it_cannot_hold_lqg_hands_back_to_lqr_without_a_bump():
     """1 rad/s on the 1.3x rock, where the bound itself is not stick-slip free (test_noise_floor): lqg's
-    high gains would saturate and run away (seen: the bit at +-80 rad/s); it hands back to lqr each time its
-    command leaves the limits, and the bit stays where lqr keeps it."""
+    high gains saturate there and ran away (seen: the bit at +-80 rad/s); it hands back to lqr each time its
+    command leaves the limits or its estimate leaves the band, from the command last sent, and the bit
+    stays where lqr keeps it."""
     cfg = cell_config(SPEC, Cell(0, 1.0, 1.3, 'lqg', 'observer', 1.0, True))
-    lqg = run_monolithic(cfg)
+    log = stepped(cfg, 15000)
+    engaged = log[:, 2]
+    back = np.nonzero(np.diff(engaged) < 0)[0] + 1          # the steps at which lqr took over again
+    assert engaged.max() == 1.0 and back.size >= 1, back
+    jumps = np.abs(log[back, 1] - log[back - 1, 1])
+    assert jumps.max() < 500.0, jumps                        # lqr goes on from lqg's last command
     lqr = run_monolithic(replace(cfg, controller=replace(cfg.controller, mode='lqr')))
-    assert np.isfinite(lqg.omega1).all()
-    assert np.abs(lqg.omega1[-LATE:]).max() < 1.5 * np.abs(lqr.omega1[-LATE:]).max() < 5.0
-    assert np.mean(np.abs(lqg.t2_command[-LATE:]) >= 10000.0) < 0.01
+    assert np.abs(log[-LATE:, 0]).max() < 1.5 * np.abs(lqr.omega1[-LATE:]).max() < 5.0
+    assert np.mean(np.abs(log[-LATE:, 1]) >= 10000.0) < 0.01
 
 
-def test_lqgs_gains_never_read_the_rigs_rock():
-    """The controller device is given no friction record: whatever rock the twin runs, lqg's packed
-    parameters are those of its own design rock (Table 1's unless lqg_design_t_d_scale says otherwise)."""
-    assert FrictionParams not in CONTROLLER.records
-    cfg = cell_config(SPEC, Cell(0, 2.0, 1.3, 'lqg', 'observer', 1.0, True))
-    soft = replace(cfg, friction=replace(cfg.friction, t_d=0.7 * FrictionParams().t_d))
-    packed = [CONTROLLER.pack(c.device_records()['controller'], 0.01) for c in (cfg, soft)]
-    assert packed[0].tobytes() == packed[1].tobytes()
-    scaled = replace(cfg, controller=replace(cfg.controller, lqg_design_t_d_scale=1.3))
-    assert not np.array_equal(CONTROLLER.pack(scaled.device_records()['controller'], 0.01), packed[0])
+def test_after_another_mode_lqg_starts_with_a_new_handover():
+    """The controller switched to open_loop at 20 s and back to lqg at 30 s: lqg does not resume on the
+    estimate it had at 20 s (the bit has slowed meanwhile; resumed, its commands ran to -7.8 kN m in 0.1 s),
+    lqr commands until a new handover."""
+    cfg = cell_config(SPEC, Cell(0, 2.0, 1.0, 'lqg', 'observer', 1.0, True))
+    log = stepped(cfg, 6000, {2000: {'mode': 'open_loop'}, 3000: {'mode': 'lqg'}})
+    assert log[1999, 2] == 1.0 and log[2000:3000, 2].max() == 0.0
+    assert log[3000:3500, 2].max() == 0.0 and log[-1, 2] == 1.0   # 5 s of calm first
+
+
+def test_lqg_needs_no_friction_estimate_and_stays_out_of_negative_setpoints():
+    """Its estimate starts from the observer's string torque and speeds, not from T_lob_hat: with the
+    compensator off (T_lob_hat = 0) it takes over as with the observer and holds the bit as calm. It takes
+    over only for a positive Omega_ref: at -2 rad/s it is lqr, bit for bit."""
+    on = cell_config(SPEC, Cell(0, 2.0, 1.0, 'lqg', 'observer', 1.0, True))
+    off = cell_config(SPEC, Cell(0, 2.0, 1.0, 'lqg', 'off', 1.0, True))
+    a, b = stepped(on, 15000), stepped(off, 15000)
+    assert b[-LATE:, 2].min() == 1.0 and a[-LATE:, 2].min() == 1.0
+    assert np.std(b[-LATE:, 0]) < 1.15 * np.std(a[-LATE:, 0])
+    backwards = cell_config(SPEC, Cell(0, -2.0, 1.0, 'lqg', 'observer', 1.0, True))
+    lqr = run_monolithic(replace(backwards, controller=replace(backwards.controller, mode='lqr')))
+    assert run_monolithic(backwards).t2_command.tobytes() == lqr.t2_command.tobytes()
+
+
+def test_its_time_varying_filter_settles_on_the_riccati_solution():
+    """From START_SPREAD at a fixed Omega_ref, the filter's covariance after the measurement converges to the
+    steady-state solution of the filter's Riccati equation (solved here with scipy from F, Q and R)."""
+    from scipy.linalg import solve_discrete_are
+    from drill_twin.core import lqg
+    from drill_twin.core.plant import DrillstringParams
+    s, rock, dt, sigma, rate = DrillstringParams(), FrictionParams(), 0.01, 0.05, 0.1
+    table = lqg.schedule(s, rock, dt, 1e-9, 0.1, 201)
+    grid = (table, 0.1, 201)
+    z = np.zeros(lqg.STATE_SIZE)
+    lqg.lqg_start(z, grid, 2.0, s.k, s.c1, 2.0, 600.0, 0.0, 1400.0, 1400.0)
+    for _ in range(60000):
+        lqg.lqg_command(z, grid, 2.0, 2.0, sigma ** 2)
+        lqg.lqg_predict(z, grid, 2.0, 1400.0, rate ** 2 * dt)
+    f = table[20 * lqg.ROW + 3:20 * lqg.ROW + 3 + lqg.SIZE ** 2].reshape(lqg.SIZE, lqg.SIZE)
+    q = np.eye(lqg.SIZE) * lqg.Q_FLOOR
+    q[3, 3] += rate ** 2 * dt
+    c = np.zeros((1, lqg.SIZE))
+    c[0, 2] = 1.0
+    prior = solve_discrete_are(f.T, c.T, q, np.array([[sigma ** 2]]))
+    lqg.lqg_command(z, grid, 2.0, 2.0, sigma ** 2)
+    posterior = prior - prior @ c.T @ c @ prior / (prior[2, 2] + sigma ** 2)
+    got = z[lqg.SIZE:].reshape(lqg.SIZE, lqg.SIZE)
+    assert np.allclose(got[:4, :4], posterior[:4, :4], rtol=1e-6, atol=1e-14), (got[:4, :4], posterior[:4, :4])
+
+
+def test_a_running_controller_refuses_a_switch_into_lqg():
+    """Its gain table takes about 0.3 s to build: set at start-up only (a running node refuses the change
+    with this reason); out of it, or changes of its runtime parameters, are taken."""
+    from drill_twin.core.spec import ParameterError
+    with pytest.raises(ParameterError, match="mode='lqg' is set at start-up only"):
+        ControllerParams(mode='lqg').check_runtime_change(ControllerParams(mode='lqr'))
+    ControllerParams(mode='lqr').check_runtime_change(ControllerParams(mode='lqg'))
+    ControllerParams(mode='lqg', lqg_handover_s=2.0).check_runtime_change(ControllerParams(mode='lqg'))
+    with pytest.raises(ParameterError, match='at most 2000 grid points'):
+        ControllerParams(lqg_grid_step=0.01, lqg_grid_max=200.0).check()

@@ -55,6 +55,9 @@ def test_runtime_change_is_validated_and_applied(rclpy_context):
         assert node.state.value('omega_ref') == 4.0
         (mode,) = set_remotely(rclpy_context, '/drill/controller', [Parameter('mode', value='pid')], node)
         assert not mode.successful and "'open_loop'" in mode.reason
+        (lqg,) = set_remotely(rclpy_context, '/drill/controller', [Parameter('mode', value='lqg')], node)
+        assert not lqg.successful and 'set at start-up only' in lqg.reason
+        assert node.state.records[ControllerParams].mode == 'pi'
     finally:
         node.destroy_node()
 

@@ -17,6 +17,7 @@ further (anti-windup); it is reset when the setpoint steps to zero.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -102,26 +103,26 @@ def pack(records: Records, dt: float) -> np.ndarray:
         j2=s.j2, c2=s.c2, c1=s.c1, k=s.k, lqr_k_twist=gains[0], lqr_k_omega1=gains[1], lqr_k_omega2=gains[2],
         lqr_k_integral=gains[3], lqr_friction_time_constant=c.lqr_friction_time_constant,
         lqr_twist_holds_friction=float(c.lqr_twist_holds_friction), lqr_omega2_estimate=float(c.lqr_omega2_estimate),
-        lqg_grid_step=c.lqg_grid_step, lqg_grid_points=float(lqg_points(c)),
+        lqg_grid_step=c.lqg_grid_step, lqg_grid_points=float(lqg_points(c, sp)),
         lqg_handover_band=c.lqg_handover_band, lqg_handover_s=c.lqg_handover_s,
         lqg_sigma2=c.lqg_sigma_omega2 ** 2, lqg_q_bias=c.lqg_bias_rate ** 2 * dt)
     assert tuple(head) == HEAD_NAMES
-    table = lqg_table(s, c, dt) if c.mode == 'lqg' else np.zeros(0)
+    table = lqg_table(s, c, sp, dt) if c.mode == 'lqg' else np.zeros(0)
     return np.concatenate((tuple(head.values()), (float(len(sp.setpoint_times)),), sp.setpoint_times,
                            sp.setpoint_values, table))
 
 
-def lqg_points(c: ControllerParams) -> int:
-    """Grid points of lqg's schedule: Omega_ref = 0 to lqg_grid_max (at least two points)."""
-    return max(2, int(math.ceil(c.lqg_grid_max / c.lqg_grid_step - 1e-9)) + 1)
+def lqg_points(c: ControllerParams, sp: SetpointParams) -> int:
+    """Grid points of lqg's schedule: Omega_ref = 0 to lqg_grid_max, or to the profile's highest setpoint."""
+    top = max((c.lqg_grid_max, *sp.setpoint_values))
+    return max(2, int(math.ceil(top / c.lqg_grid_step - 1e-9)) + 1)
 
 
-def lqg_table(s: DrillstringParams, c: ControllerParams, dt: float) -> np.ndarray:
-    """lqg's gain table, designed on the nominal rock (Table 1's, T_d scaled by lqg_design_t_d_scale)."""
+def lqg_table(s: DrillstringParams, c: ControllerParams, sp: SetpointParams, dt: float) -> np.ndarray:
+    """lqg's gain table, designed on Table 1's rock (T_d scaled by lqg_design_t_d_scale), never the rig's."""
     rock = FrictionParams()
-    return schedule(s.j1, s.j2, s.c1, s.c2, s.k, rock.t_d * c.lqg_design_t_d_scale, rock.alpha1, rock.alpha2,
-                    rock.alpha3, dt, c.lqg_torque_weight, c.lqg_grid_step,
-                    lqg_points(c))
+    return schedule(s, replace(rock, t_d=rock.t_d * c.lqg_design_t_d_scale), dt, c.lqg_torque_weight,
+                    c.lqg_grid_step, lqg_points(c, sp))
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
@@ -164,9 +165,9 @@ def lqr_command(x, u, p, ref, compensate):
 
 
 @kernel
-def lqg_table_of(p):
-    """lqg's gain table: the parameter vector after the setpoint profile."""
-    return p[P.setpoint_count + 1 + 2 * int(p[P.setpoint_count]):]
+def lqg_grid(p):
+    """lqg's gain table (the parameter vector after the setpoint profile), grid step [rad/s] and points."""
+    return p[P.setpoint_count + 1 + 2 * int(p[P.setpoint_count]):], p[P.lqg_grid_step], int(p[P.lqg_grid_points])
 
 
 @kernel
@@ -177,38 +178,46 @@ def lqg_estimate(x):
 
 @kernel
 def lqg_mode(x, u, p, ref, lqr_error, lqr_raw, t_min, t_max):
-    """lqg's (integrator error, raw command): lqr's until the handover, lqg's after it; back to lqr (and a new
-    handover later) as soon as lqg's command leaves [t_min, t_max]: a rig far from the linear one it was
-    designed on."""
+    """lqg's (integrator error, raw command): lqr's until the handover, lqg's after it, lqr's integrator then
+    tracking lqg's command; back to lqr, from the command last sent, as soon as lqg's command leaves
+    [t_min, t_max] or its bit speed estimate leaves the handover band: a rig far from the linear one it was
+    designed on (a new handover may follow)."""
     handover(x, u, p, ref)
     if x[X.lqg_engaged] == 0.0:
         return lqr_error, lqr_raw
-    candidate = lqg_command(lqg_estimate(x), lqg_table_of(p), p[P.lqg_grid_step], int(p[P.lqg_grid_points]), ref,
-                            u[U.omega2_measured], p[P.lqg_sigma2])
-    if candidate < t_min or candidate > t_max:
-        x[X.lqg_engaged], x[X.lqg_calm_s] = 0.0, 0.0
-        return lqr_error, lqr_raw
-    return 0.0, candidate
+    candidate = lqg_command(lqg_estimate(x), lqg_grid(p), ref, u[U.omega2_measured], p[P.lqg_sigma2])
+    if t_min <= candidate <= t_max and abs(x[X.lqg_omega1] - ref) <= p[P.lqg_handover_band] * ref:
+        track(x, p, candidate, lqr_raw)
+        return 0.0, candidate
+    x[X.lqg_engaged], x[X.lqg_calm_s] = 0.0, 0.0
+    track(x, p, x[X.command_1], lqr_raw)
+    return lqr_error, x[X.command_1] if p[P.lqr_k_integral] != 0.0 else lqr_raw
+
+
+@kernel
+def track(x, p, command, lqr_raw):
+    """lqr's integrator set so that its command would be ``command`` (bumpless transfer back to lqr)."""
+    if p[P.lqr_k_integral] != 0.0:
+        x[X.integral] += (command - lqr_raw) / p[P.lqr_k_integral]
 
 
 @kernel
 def handover(x, u, p, ref):
-    """lqg commands once Omega_ref has reached its target and the observer's bit speed has stayed within
-    lqg_handover_band of it for lqg_handover_s, its estimate started from the observer's then; lqr until
-    then, and again from a new setpoint target on."""
+    """lqg commands once a positive Omega_ref has reached its target and the observer's bit speed has stayed
+    within lqg_handover_band of it for lqg_handover_s, its estimate started from the observer's then; lqr
+    until then, and again from a new setpoint target on."""
     target = x[X.setpoint_target]
     if target != x[X.lqg_target]:
         x[X.lqg_target], x[X.lqg_engaged], x[X.lqg_calm_s] = target, 0.0, 0.0
     if x[X.lqg_engaged] != 0.0:
         return
-    calm = abs(ref - target) <= 1e-9 * max(1.0, abs(target)) and \
-        abs(u[U.omega1_hat] - ref) <= p[P.lqg_handover_band] * abs(ref)
+    calm = ref > 0.0 and abs(ref - target) <= 1e-9 * max(1.0, abs(target)) and \
+        abs(u[U.omega1_hat] - ref) <= p[P.lqg_handover_band] * ref
     x[X.lqg_calm_s] = x[X.lqg_calm_s] + p[P.dt] if calm else 0.0
     if x[X.lqg_calm_s] >= p[P.lqg_handover_s]:
         x[X.lqg_engaged] = 1.0
-        lqg_start(lqg_estimate(x), lqg_table_of(p), p[P.lqg_grid_step],
-                  int(p[P.lqg_grid_points]), ref, p[P.k], p[P.c1], u[U.omega1_hat], u[U.string_torque_hat] / p[P.k],
-                  u[U.twist_rate_hat], x[X.t_lob_hat_slow], x[X.command_1], x[X.command_2])
+        lqg_start(lqg_estimate(x), lqg_grid(p), ref, p[P.k], p[P.c1], u[U.omega1_hat], u[U.string_torque_hat],
+                  u[U.twist_rate_hat], x[X.command_1], x[X.command_2])
 
 
 @device_kernel
@@ -247,9 +256,10 @@ def update(t, x, u, p):
                 e, raw = lqg_mode(x, u, p, ref, e, raw, t_min, t_max)
         command = min(t_max, max(t_min, raw))
         integral = integrate(x[X.integral], e, raw, shortfall, dt, t_min, t_max, p[P.saturation_tolerance])
-        if mode == LQG and x[X.lqg_engaged] != 0.0:
-            lqg_predict(lqg_estimate(x), lqg_table_of(p), p[P.lqg_grid_step], int(p[P.lqg_grid_points]), ref, command,
-                        p[P.lqg_q_bias])
+    if mode != LQG:
+        x[X.lqg_engaged], x[X.lqg_calm_s] = 0.0, 0.0   # a later switch to lqg starts with a handover
+    elif x[X.lqg_engaged] != 0.0:
+        lqg_predict(lqg_estimate(x), lqg_grid(p), ref, command, p[P.lqg_q_bias])
     x[X.integral] = integral
     x[X.command_3] = x[X.command_2]
     x[X.command_2] = x[X.command_1]

@@ -87,16 +87,28 @@ class ControllerParams:
     lqg_design_t_d_scale: float = param(1.0, '-', "lqg: the rock it is designed on, as a multiple of Table 1's T_d "
                                         '(it never reads the twin\'s rock)', 'Table 1 (nominal)', min=0.0,
                                         min_exclusive=True, max=100.0)
-    lqg_grid_step: float = param(0.1, 'rad/s', 'lqg: spacing of the Omega_ref grid its gains are scheduled on',
-                                 'chosen', min=0.001, max=10.0)
-    lqg_grid_max: float = param(20.0, 'rad/s', 'lqg: highest Omega_ref of its grid (above it, its gains there)',
-                                'chosen', min=0.0, min_exclusive=True, max=200.0)
+    lqg_grid_step: float = param(0.1, 'rad/s', 'lqg: spacing of the Omega_ref grid its gains are scheduled on '
+                                 '(at most 2000 grid points)', 'chosen', min=0.01, max=0.5)
+    lqg_grid_max: float = param(20.0, 'rad/s', "lqg: highest Omega_ref of its grid, or the profile's highest "
+                                'setpoint (above it, e.g. an operator\'s, its gains there)', 'chosen', min=1.0,
+                                max=200.0)
     lqg_handover_band: float = param(0.5, '-', "lqg: it takes over from lqr once the observer's Omega1_hat stays "
-                                     'within this share of the reached Omega_ref ...', 'chosen (studies)',
-                                     min=0.0, max=1.0, runtime=True)
+                                     'within this share of the reached Omega_ref (and hands back when its own '
+                                     'estimate leaves it) ...', 'chosen (studies)', min=0.0, min_exclusive=True,
+                                     max=1.0, runtime=True)
     lqg_handover_s: float = param(5.0, 's', '... for this long (lqr again from a new setpoint target on)',
                                   'chosen (studies)', min=0.0, max=1e4, runtime=True)
 
     def check(self) -> None:
         if not self.torque_min < self.torque_max:
             raise ParameterError(f'torque_min={self.torque_min!r} must be below torque_max={self.torque_max!r}')
+        if self.lqg_grid_max / self.lqg_grid_step > 2000.0:
+            raise ParameterError(f'lqg_grid_max={self.lqg_grid_max!r} / lqg_grid_step={self.lqg_grid_step!r} '
+                                 'must be at most 2000 grid points (each is a Riccati solution)')
+
+    def check_runtime_change(self, before: 'ControllerParams') -> None:
+        """A change while running: into lqg only at start-up (its gain table takes about 0.3 s to build,
+        30 steps at 100 Hz: its peers would declare the controller dead)."""
+        if self.mode == 'lqg' and before.mode != 'lqg':
+            raise ParameterError("mode='lqg' is set at start-up only (its gain table takes about 0.3 s to build); "
+                                 'restart the controller with mode lqg')

@@ -9,13 +9,16 @@ torque, on a Kalman filter of the measured table speed, but
   the bit modelled as a random walk of ``lqg_bias_rate`` N m/s^0.5, which the LQR cancels;
 - on the twin's latency: its command reaches the plant two samples later (one per hop: controller -> drive
   -> plant, the Jacobi schedule) and the table speed it reads is one sample old; its own commands are the
-  known input (the drive follows them within a sample), not the noisy T2 measured;
+  known input, not the noisy T2 measured (the drive's 5 ms current loop, 86 % of a step in one 10 ms sample,
+  is not modelled);
 - where it is linear: lqr (:mod:`drill_twin.core.control_laws`) brings the rig up to speed. lqg takes over
   once Omega_ref has reached its target and the observer's Omega1_hat has stayed within
   ``lqg_handover_band`` of it for ``lqg_handover_s``; its estimate then starts from the observer's, with the
   covariance START_SPREAD, and its filter is time-varying from there (the steady-state filter's slowest
-  error mode takes about 28 s to decay at 3 rad/s: most of a 150 s run). A command beyond the torque limits
-  hands back to lqr: its gains (2-10e4 N m per rad/s) saturate far from the rig it was designed on.
+  error mode has a time constant of about 100 s at 3 rad/s: most of a 150 s run). A command beyond the torque
+  limits, or its bit speed estimate leaving the band, hands back to lqr (bumpless: lqr's integrator tracks
+  lqg's command meanwhile): its gains (2-10e4 N m per rad/s) saturate far from the rig it was designed on.
+  It takes over only for a positive Omega_ref (its grid starts at 0).
 
 Model, per sample dt at the operating point (deviations from the nominal rock's equilibrium there):
 z = (twist, Omega1, Omega2, T_bias, c_k-1, c_k-2), z+ = F z + G c, y = Omega2 + noise; c = -K z.
@@ -27,11 +30,13 @@ from functools import lru_cache
 
 import numpy as np
 
-from .friction import t_lob, t_lob_slope
+from .friction import FrictionParams, t_lob, t_lob_slope
 from .jit import kernel
 from .observer import string_model
+from .plant import DrillstringParams
 
-DELAY = 2             # samples from a command to the plant's input (controller -> drive -> plant)
+DELAY = 2             # samples from a command to the plant's input: fixed by the twin's schedule (controller ->
+                      # drive -> plant), not a knob (lqg_start and the pipe in lqg_predict assume 2)
 ESTIMATE = ('twist', 'omega1', 'omega2', 't_bias') + tuple(f'command_{i + 1}' for i in range(DELAY))
 SIZE = len(ESTIMATE)  # twist, Omega1, Omega2, T_bias, then the commands sent but not yet applied, newest first
 STATE = tuple(f'lqg_{n}' for n in ESTIMATE) + tuple(f'lqg_p_{i}' for i in range(SIZE * SIZE))
@@ -87,19 +92,25 @@ def design_point(j1: float, j2: float, c1: float, c2: float, k: float, slope: fl
     return f, g, gain, lqr_gain(f, g, rho, forget)
 
 
-@lru_cache(maxsize=64)
-def schedule(j1: float, j2: float, c1: float, c2: float, k: float, t_d: float, alpha1: float, alpha2: float,
-             alpha3: float, dt: float, rho: float, step: float, points: int) -> np.ndarray:
-    """The gain table, one ROW per Omega_ref = 0, step, ... [rad/s]: the nominal rock's equilibrium twist [rad]
-    and T2 [N m] there, its friction slope [N m s/rad], then F (row-major) of :func:`delayed_model` and K of
-    :func:`lqr_gain` (made once per design in a process: about 0.3 s; the caller must not write to it)."""
+def operating_point(s: DrillstringParams, rock: FrictionParams, omega_ref: float) -> tuple[float, float, float]:
+    """(friction slope [N m s/rad], twist [rad], T2 [N m]) of the rock's steady state at ``omega_ref``."""
+    a = (rock.alpha1, rock.alpha2, rock.alpha3)
+    twist = (t_lob(omega_ref, rock.t_d, *a) + s.c1 * omega_ref) / s.k
+    return t_lob_slope(omega_ref, rock.t_d, *a), twist, s.c2 * omega_ref + s.k * twist
+
+
+@lru_cache(maxsize=8)
+def schedule(s: DrillstringParams, rock: FrictionParams, dt: float, rho: float, step: float,
+             points: int) -> np.ndarray:
+    """The gain table, one ROW per Omega_ref = 0, step, ... [rad/s]: ``rock``'s equilibrium twist [rad] and T2
+    [N m] there, its friction slope [N m s/rad], then F (row-major) of :func:`delayed_model` and K of
+    :func:`lqr_gain` (made once per design in a process: about 0.3 s for 201 points; the caller must not
+    write to it)."""
     rows = []
     for i in range(points):
-        w = i * step
-        twist = (t_lob(w, t_d, alpha1, alpha2, alpha3) + c1 * w) / k
-        slope = t_lob_slope(w, t_d, alpha1, alpha2, alpha3)
-        f, g = delayed_model(j1, j2, c1, c2, k, slope, dt)
-        rows.append(np.concatenate(((twist, c2 * w + k * twist, slope), f.ravel(), lqr_gain(f, g, rho, FORGET))))
+        slope, twist, torque = operating_point(s, rock, i * step)
+        f, g = delayed_model(s.j1, s.j2, s.c1, s.c2, s.k, slope, dt)
+        rows.append(np.concatenate(((twist, torque, slope), f.ravel(), lqr_gain(f, g, rho, FORGET))))
     return np.concatenate(rows)
 
 
@@ -110,11 +121,13 @@ def _at(table, lo, hi, w, j):
 
 
 @kernel
-def _row(step, points, ref):
-    """(start of the grid row below ``ref``, of the one above, weight of the one above)."""
+def _row(grid, ref):
+    """(the table, start of the grid row below ``ref``, of the one above, weight of the one above);
+    ``grid`` = (table, step [rad/s], points)."""
+    table, step, points = grid
     pos = min(max(ref / step, 0.0), points - 1.0)
     i = min(int(pos), points - 2)
-    return i * ROW, (i + 1) * ROW, pos - i
+    return table, i * ROW, (i + 1) * ROW, pos - i
 
 
 @kernel
@@ -124,11 +137,11 @@ def _equilibrium(j, twist_eq, t2_eq, ref):
 
 
 @kernel
-def lqg_command(z, table, step, points, ref, omega2_measured, sigma2):
+def lqg_command(z, grid, ref, omega2_measured, sigma2):
     """Correct the estimate ``z`` (absolute: twist, Omega1, Omega2, T_bias, c_k-1, c_k-2, then its error
     covariance P, row-major; in place) with the measured Omega2 (variance ``sigma2`` [(rad/s)^2]); returns the
     law's command T2_eq - K (z - z_eq) [N m], before any limit."""
-    lo, hi, w = _row(step, points, ref)
+    table, lo, hi, w = _row(grid, ref)
     cov = z[SIZE:SIZE + SIZE * SIZE]
     spread = cov[2 * SIZE + 2] + sigma2
     gain = np.empty(SIZE)
@@ -150,10 +163,10 @@ def lqg_command(z, table, step, points, ref, omega2_measured, sigma2):
 
 
 @kernel
-def lqg_predict(z, table, step, points, ref, command, q_bias):
+def lqg_predict(z, grid, ref, command, q_bias):
     """The estimate of the next sample and its P (in place), ``command`` [N m] being what was sent now
     (``q_bias``: the variance T_bias gains a sample)."""
-    lo, hi, w = _row(step, points, ref)
+    table, lo, hi, w = _row(grid, ref)
     twist_eq, t2_eq = _at(table, lo, hi, w, 0), _at(table, lo, hi, w, 1)
     f = np.empty((SIZE, SIZE))
     d = np.empty(SIZE)
@@ -183,14 +196,15 @@ def lqg_predict(z, table, step, points, ref, command, q_bias):
 
 
 @kernel
-def lqg_start(z, table, step, points, ref, k, c1, omega1, twist, twist_rate, t_lob, command_1, command_2):
-    """The estimate ``z`` (in place) from another estimator's bit speed [rad/s], twist [rad], twist rate
-    [rad/s] and T_lob [N m], and the two commands last sent [N m]: T_bias is what T_lob has beyond the nominal
-    rock's linearisation; P from START_SPREAD."""
-    lo, hi, w = _row(step, points, ref)
-    t_lob_nominal = k * _at(table, lo, hi, w, 0) - c1 * ref
-    z[0], z[1], z[2] = twist, omega1, omega1 + twist_rate
-    z[3] = t_lob - t_lob_nominal - _at(table, lo, hi, w, 2) * (omega1 - ref)
+def lqg_start(z, grid, ref, k, c1, omega1, string_torque, twist_rate, command_1, command_2):
+    """The estimate ``z`` (in place) from the observer's bit speed [rad/s], string torque k phi [N m] and twist
+    rate [rad/s], and the two commands last sent [N m]; P from START_SPREAD. T_bias is the bit's torque balance
+    at rest (k phi - C1 Omega1: no friction estimate, whose source may know the rock) beyond the design
+    rock's linearisation."""
+    table, lo, hi, w = _row(grid, ref)
+    bit_torque_nominal = k * _at(table, lo, hi, w, 0) - c1 * ref
+    z[0], z[1], z[2] = string_torque / k, omega1, omega1 + twist_rate
+    z[3] = string_torque - c1 * omega1 - bit_torque_nominal - _at(table, lo, hi, w, 2) * (omega1 - ref)
     z[4], z[5] = command_1, command_2
     for i in range(SIZE * SIZE):
         z[SIZE + i] = 0.0

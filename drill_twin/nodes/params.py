@@ -105,6 +105,10 @@ class ParameterBinding:
             changes.setdefault(cls, {})[p.name] = _value(p)
         try:
             pending = {cls: from_mapping(cls, vals, base=self.records[cls]) for cls, vals in changes.items()}
+            for cls, record in pending.items():   # a record may refuse a change only while running
+                check = getattr(record, 'check_runtime_change', None)
+                if check is not None:
+                    check(self.records[cls])
         except ParameterError as exc:
             self.node.get_logger().warning(f'refused: {exc}')
             return SetParametersResult(successful=False, reason=str(exc))

@@ -25,8 +25,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..analysis.metrics import stick_slip_severity
-from ..core.friction import FrictionParams, t_lob, t_lob_slope
-from ..core.lqg import design_point
+from ..core.friction import FrictionParams
+from ..core.lqg import design_point, operating_point
 from ..core.noise import NoiseParams
 from ..core.observer import string_model
 from ..core.plant import PLANT, DrillstringParams, InitialState
@@ -48,13 +48,6 @@ class Oracle:
     omega_ref: float
     twist: float     # [rad] equilibrium twist
     torque: float    # [N m] equilibrium T2
-
-
-def operating_point(s: DrillstringParams, rock: FrictionParams, omega_ref: float) -> tuple[float, float, float]:
-    """(friction slope [N m s/rad], twist [rad], T2 [N m]) of the rock's steady state at ``omega_ref``."""
-    a = (rock.alpha1, rock.alpha2, rock.alpha3)
-    twist = (t_lob(omega_ref, rock.t_d, *a) + s.c1 * omega_ref) / s.k
-    return t_lob_slope(omega_ref, rock.t_d, *a), twist, s.c2 * omega_ref + s.k * twist
 
 
 def design(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
