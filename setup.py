@@ -37,5 +37,7 @@ setup(
             'twin = drill_twin.nodes.twin:main',
             'drill-twin = drill_twin.cli.main:main',
         ],
+        # this package's own plugin devices (core/plugins.py): chosen by name as another package's would be
+        'drill_twin.devices': ['string_lqg = drill_twin.core.string_lqg_device:STRING_LQG'],
     },
 )

@@ -1,4 +1,4 @@
-# Laws tuned from the string's own description: z_torque and lqr on
+# Laws tuned from the string's own description: z_torque, lqr and string_lqg on
 # strings/realistic_deviated.yaml with their parameters from the string file, not from the pendulum.
 # Same grid, noise, limits and metrics as studies/string_surface_control.yaml.
 # z_torque:
@@ -15,14 +15,16 @@
 #   there is -29 to +0.2 N m s/rad and the wellbore's sliding friction is Coulomb (no slope). The pendulum's
 #   -520 is the steepest slope near 1 rad/s, a band the string cannot reach.
 # - lqr_q_omega2 100: chosen from 1 and 100 (docs/string.md, the sweep).
+# string_lqg (a plugin device of this package, drill_twin/core/string_lqg_device.py): an LQG designed on a
+#   lumped model of the string file itself, which it reads from the plant (its defaults; docs/string.md).
 study:
   name: string_tuned_control
-  description: z_torque and lqr tuned from the string (Z = J sqrt(G rho), mean over 2 L/c; design slope 0)
+  description: z_torque and lqr tuned from the string (Z = J sqrt(G rho), mean over 2 L/c; design slope 0), string_lqg designed on it
   duration_s: 150.0
   rate_hz: 100.0
   omega_ref: {start: 0.5, stop: 15.0, step: 0.5}
   t_d_scale: [0.7, 0.85, 1.0, 1.15, 1.3]
-  controller: [z_torque, lqr]
+  controller: [z_torque, lqr, string_lqg]
   compensator: [observer]
   friction_model_scale: [1.0]
   noise: [true]

@@ -84,3 +84,10 @@ def lqr_gains(j1: float, j2: float, c1: float, c2: float, k: float, slope: float
 def string_impedance(j1: float, k: float) -> float:
     """sqrt(k J1) [N m s/rad]: the damping at the top that best damps the lumped string's mode."""
     return math.sqrt(k * j1)
+
+
+def soft_torque_gains(j1: float, j2: float, c2: float, k: float, damping_scale: float = 1.0,
+                      ki_scale: float = 1.0) -> tuple[float, float]:
+    """soft_torque's (k_p [N m s/rad], k_i [N m/rad]) on a two-inertia string: C2 + k_p = damping_scale
+    sqrt(k J1), k_i = ki_scale J2 k / J1 (the table's inertia cancelled at the string's mode sqrt(k/J1))."""
+    return damping_scale * string_impedance(j1, k) - c2, ki_scale * j2 * k / j1

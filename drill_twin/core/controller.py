@@ -24,8 +24,8 @@ import numpy as np
 from .lqg import STATE as LQG_NAMES
 from .lqg import STATE_SIZE as LQG_STATE
 from .lqg import lqg_command, lqg_predict, lqg_start, schedule
-from .control_laws import (lqr_gains, lqr_law, soft_torque_law, string_impedance, top_torque_estimate,
-                           z_torque_law)
+from .control_laws import (lqr_gains, lqr_law, soft_torque_gains, soft_torque_law, string_impedance,
+                           top_torque_estimate, z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
 from .device import Command, Device, Records, Signal, slots
 from .jit import device_kernel, kernel
@@ -93,14 +93,14 @@ def pack(records: Records, dt: float) -> np.ndarray:
     c, sp, s = records[ControllerParams], records[SetpointParams], records[DrillstringParams]
     gains = lqr_gains(s.j1, s.j2, s.c1, s.c2, s.k, c.lqr_design_slope, dt, c.lqr_q_twist, c.lqr_q_omega1,
                       c.lqr_q_omega2, c.lqr_q_integral, c.lqr_torque_scale) if c.mode in ('lqr', 'lqg') else (0.0,) * 4
+    soft = soft_torque_gains(s.j1, s.j2, s.c2, s.k, c.soft_damping_scale, c.soft_ki_scale)
     head = dict(
         dt=dt, kp=c.kp, ki=c.ki, c2_feedforward=c.c2_feedforward, torque_min=c.torque_min,
         torque_max=c.torque_max, mode=float(CONTROLLER_MODES.index(c.mode)),
         error_sign=-1.0 if c.error_sign == 'paper' else 1.0, friction_compensation=float(c.friction_compensation),
         linear_setpoint=float(sp.setpoint_interpolation == 'linear'), override=0.0, override_value=0.0,
         setpoint_ramp=c.setpoint_ramp, saturation_tolerance=c.saturation_tolerance,
-        soft_kp=c.soft_damping_scale * string_impedance(s.j1, s.k) - s.c2,
-        soft_ki=c.soft_ki_scale * s.j2 * s.k / s.j1, z_impedance=c.z_impedance_scale * string_impedance(s.j1, s.k),
+        soft_kp=soft[0], soft_ki=soft[1], z_impedance=c.z_impedance_scale * string_impedance(s.j1, s.k),
         z_speed_gain=c.z_speed_gain, z_bandwidth=c.z_bandwidth, z_mean_time_constant=c.z_mean_time_constant,
         j2=s.j2, c2=s.c2, c1=s.c1, k=s.k, lqr_k_twist=gains[0], lqr_k_omega1=gains[1], lqr_k_omega2=gains[2],
         lqr_k_integral=gains[3], lqr_friction_time_constant=c.lqr_friction_time_constant,

@@ -82,8 +82,8 @@ class TwinConfig:
                 out[name][DrillstringParams] = self.drillstring_model
         for name, records in self.plugins.items():
             if name in out and wiring.entry(name).plugin:
-                out[name].update(records)
-        return out
+                out[name].update({cls: r for cls, r in records.items() if cls is not StringPlantParams})
+        return out   # (a plugin that reads StringPlantParams reads the twin's string: it is stated once)
 
 
 @dataclass

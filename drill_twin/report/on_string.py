@@ -24,7 +24,9 @@ from ..core.string_equivalent import two_inertia_equivalent
 from ..core.string_plant import string_of
 from ..host.outputs import write_text
 from ..study.output import heat_maps, read_parquet
+from ..study.cells import SEVERITY_MAX
 from ..study.spec import FAIR, load
+from ..study.string_floor import floor
 
 Rows = list[dict[str, Any]]
 
@@ -55,7 +57,7 @@ def budget(spec_path: Path) -> dict[str, float]:
     return {'sliding': sliding, 'static': float(grid.static_n_m.sum()), 'slope': slope,
             't_d': FrictionParams().t_d, 'c1': s.bit.damping_n_m_s_per_rad,
             'zeta': top.polar_moment_m4 * math.sqrt(top.g_pa * top.rho_kg_m3), 'z_pendulum': math.sqrt(eq.k * eq.j1),
-            'mode': math.sqrt(eq.k * (1.0 / eq.j1 + 1.0 / eq.j2))}
+            'mode': equivalent_mode(s)}
 
 
 def study_results(string_study: str | None, string_tuned: str | None) -> dict[str, Path | None]:
@@ -127,23 +129,54 @@ def section(pendulum: Rows, string: Rows, out_dir: Path, tuned: Rows | None = No
               f"last 50 s) and {len(low) - len(slips) - len(never)} turn without stopping but off the setpoint or "
               f"too unevenly. Where the bit turns, the rock's T_lob falls with speed faster (slope {num(slope(lowest - 0.5))} "
               f"N m s/rad at {num(lowest - 0.5, 'rad/s')}, nominal rock) than the bit's damping "
-              f"({num(b['c1'], 'N m s/rad')}) takes out, and that negative damping drives the string's first mode: "
-              f"the bit swings near it (the equivalent's √(k (1/J1 + 1/J2)) = {num(b['mode'], 'rad/s')}), seen at "
-              "the top at about a fifth of the bit's amplitude (docs/string.md). More damping at the bit, above the "
-              "slope, frees these cells (measured: 150 N m s/rad frees 2 rad/s at the nominal rock). No law here "
-              "damps it from the surface; that none could is not shown: a top that absorbed every wave arriving "
-              f"from the pipe would leave the bit end the pipe's impedance J √(Gρ) = {num(b['zeta'], 'N m s/rad')} "
-              f"as damping, more than the slope's {num(-slope(2.0), 'N m s/rad')} at 2 rad/s.",
+              f"({num(b['c1'], 'N m s/rad')}) takes out, and that negative damping drives the string's modes. The "
+              f"first (the equivalent's √(k (1/J1 + 1/J2)) = {num(b['mode'], 'rad/s')}) the top sees at about a fifth "
+              "of the bit's amplitude; more damping at the bit, above the slope, frees it (measured: 150 N m s/rad "
+              "frees 2 rad/s at the nominal rock), and a law designed on the string holds it once it comes down to "
+              "Ω_ref from above (string_lqg, docs/string.md). " + _floor_text(spec_path, lowest),
               f"- The pendulum-designed z_torque and lqr lose even the band below the ceiling: z_torque's impedance "
               f"√(k J1) = {num(b['z_pendulum'], 'N m s/rad')} is below the pipe's characteristic impedance J √(Gρ) = "
               f"{num(b['zeta'], 'N m s/rad')} and its 10 s mean torque lags the wellbore torque; the lqr, designed for "
               "the pendulum's Stribeck slope of −520 N m s/rad (near 1 rad/s, a band the string cannot reach), holds "
               f"its command at a limit at least {num(100.0 * chatter, '%')} of the last 50 s there."
               + (" Tuned from the string (`studies/string_tuned_control.yaml`: Z = J √(Gρ), the mean over the round "
-                 "trip 2L/c; the lqr designed for slope 0, the friction slope of the reachable band): the rows above."
+                 "trip 2L/c; the lqr designed for slope 0, the friction slope of the reachable band; string_lqg an LQG on a "
+                 "lumped model of the string file): the rows above."
                  if tuned else ''),
               '']
     return lines
+
+
+def _floor_text(spec_path: Path | None, lowest: float) -> str:
+    """What the string's growing modes allow a surface-only law just below and at ``lowest`` [rad/s]
+    (nominal rock, the string study's noise): :mod:`drill_twin.study.string_floor`."""
+    if not math.isfinite(lowest):
+        return ''
+    spec = load(spec_path or share_dir() / 'studies' / 'string_surface_control.yaml')
+    s = string_of(spec.string)[0]
+    at = {w: floor(s, w, 1.0, spec.sigma_omega2, 1.0 / spec.rate_hz) for w in (lowest - 0.5, lowest) if w > 0.0}
+    pipe = [m for f in at.values() for m in f.modes if m.frequency_rad_s > 10.0 * equivalent_mode(s)]
+    if not pipe:
+        return (f"No mode of the string grows at {' or '.join(num(w, 'rad/s') for w in at)} without a law "
+                '(`drill_twin.study.string_floor`).')
+    m = max(pipe, key=lambda x: x.growth_per_s)
+    floors = ', '.join(f"{num(f.bit_speed_floor_rad_s, 'rad/s')} at {num(w, 'rad/s')}" for w, f in at.items())
+    text = (f"The other is a mode of the drill pipe at {num(m.frequency_rad_s, 'rad/s')} whose speed at the table "
+            f"is {num(m.top_over_bit)} of the bit's (the top drive's inertia makes the table a node of it). From "
+            f"the table speed, at this noise, no law knows the bit's speed better (std) than {floors} (nominal "
+            "rock, `drill_twin.study.string_floor`): there no surface-only law holds the bit.")
+    free_floor = at[lowest].bit_speed_floor_rad_s
+    if math.sqrt(2.0) * free_floor / lowest > SEVERITY_MAX:
+        text += (f" The free cells at {num(lowest, 'rad/s')} are free for the map's {num(spec.duration_s, 's')} only: "
+                 "the mode, stirred through the table alone, grows from almost nothing (in 400 s runs it has "
+                 "grown: docs/string.md).")
+    return text
+
+
+def equivalent_mode(s) -> float:
+    """The two-inertia equivalent's mode sqrt(k (1/J1 + 1/J2)) [rad/s] of the string ``s``."""
+    eq = two_inertia_equivalent(s)
+    return math.sqrt(eq.k * (1.0 / eq.j1 + 1.0 / eq.j2))
 
 
 def main(argv: list[str] | None = None) -> int:
