@@ -206,10 +206,14 @@ def load_scenario(path: Path) -> Scenario:
         for node in (ROLE.controller, ROLE.estimator):
             for key, value in model_of_string.items():
                 overrides[node].setdefault(key, value)
-        for node in NODES:  # a plugin that reads the string file reads the plant's (it is stated once)
-            if node != ROLE.plant and StringPlantParams in records[node]:
-                for key in _field_names((StringPlantParams,)):
-                    overrides[node].setdefault(key, overrides[ROLE.plant].get(key, getattr(StringPlantParams(), key)))
+    for node in NODES:  # a plugin that reads the string file reads the plant's (stated once: `string:`, `plant:`)
+        if node != ROLE.plant and StringPlantParams in records[node]:
+            given = sorted(_field_names((StringPlantParams,)) & set(overrides[node]))
+            if given:
+                raise ConfigError(f"{where}{node}: {', '.join(given)}: this device reads the plant's string "
+                                  "(set it with string: and plant:)")
+            for key in _field_names((StringPlantParams,)):
+                overrides[node][key] = overrides[ROLE.plant].get(key, getattr(StringPlantParams(), key))
     return Scenario(name=name, description=str(s.get('description', '')), duration_s=float(duration),
                     overrides=overrides, plant_model=model, devices=dict(devices),
                     clock_stated='clock_mode' in s)

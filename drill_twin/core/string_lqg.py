@@ -1,9 +1,10 @@
 """string_lqg's design: an LQG on a lumped model of the string's own description, scheduled by Omega_ref.
 
-The design chain (:func:`design_chain`) is the string's grid coarsened: the sections below the most compliant
-one (for a rig's string: the heavy-weight pipe, collars and tools under the drill pipe, torsionally 50-200
-times stiffer) are one rigid inertia at the bit, their lowest own mode far above the control band; the rest
-is cut into ``cells`` equal lengths, each a spring (its fine cells' compliances in series) between nodes
+The design chain (:func:`design_chain`) is the string's grid coarsened: the sections at the bottom that
+together hold at most RIGID_SHARE of the string's torsional compliance (for a rig's string: the heavy-weight
+pipe, collars and tools under the drill pipe; on strings/realistic_deviated.yaml 2.4 %, as springs 51 and 197
+times the drill pipe's stiffness) are one rigid inertia at the bit, their lowest own mode far above the
+control band; the rest is cut into ``cells`` equal lengths, each a spring (its fine cells' compliances in series) between nodes
 holding the inertia, along-string damping and sliding contact torque of the fine nodes nearest them. Node 0
 carries the top drive, the last node the rigid bottom and the bit.
 
@@ -36,6 +37,7 @@ from .string_grid import discretise
 
 DELAY = 2         # samples from a command to the plant (the twin's schedule: controller -> drive -> plant)
 TORQUE = 1000.0   # [N m] the torque unit of the Riccati equations (their conditioning), not a knob
+RIGID_SHARE = 0.1  # the bottom sections lumped rigid hold at most this share of the string's compliance
 
 
 @dataclass(frozen=True)
@@ -56,8 +58,10 @@ def design_chain(s: StringDescription, cells: int) -> Chain:
     """The design chain of ``s`` with ``cells`` springs above the rigid bottom (module docstring)."""
     g = discretise(s)
     compliance = [sec.length_m / (sec.g_pa * sec.polar_moment_m4) for sec in s.sections]
-    softest = int(np.argmax(compliance))
-    flexible_m = sum(sec.length_m for sec in s.sections[:softest + 1])
+    rigid = 0                       # sections from the bottom, while they hold at most RIGID_SHARE of it
+    while rigid < len(s.sections) - 1 and sum(compliance[len(compliance) - rigid - 1:]) <= RIGID_SHARE * sum(compliance):
+        rigid += 1
+    flexible_m = sum(sec.length_m for sec in s.sections[:len(s.sections) - rigid])
     node = np.minimum(np.rint(g.node_md_m / (flexible_m / cells)), cells).astype(int)
     sum_to = np.zeros(cells + 1)
     inertia, damping, sliding = (sum_to.copy() for _ in range(3))

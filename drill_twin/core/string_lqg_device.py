@@ -17,7 +17,9 @@ twin's) and Table 1's rock, never the rig's T_d. The LQG is :mod:`drill_twin.cor
   torque limits, and the estimate predicted with the command sent. Its reference follows Omega_ref up at
   ``setpoint_ramp``, down at ``descent_rate``.
 - Hand-back: a raw command beyond the limits for more than HAND_BACK_S (net of the time within) is a rig
-  far from the linear one: the bring-up takes over again from the command last sent.
+  far from the linear one: the bring-up takes over again from the command last sent, now straight to
+  Omega_ref (soft_torque's own behaviour there), until the setpoint changes. A setpoint of 0 (or below) is
+  the soft loop's, its integral reset.
 """
 from __future__ import annotations
 
@@ -72,7 +74,7 @@ HEAD_NAMES = ('dt', 'torque_min', 'torque_max', 'setpoint_ramp', 'linear_setpoin
               'cells', 'start_speed', 'descent_rate', 'handover_band', 'handover_s', 'c2', 'soft_kp', 'soft_ki',
               'setpoint_count')
 P = slots(HEAD_NAMES)
-STATE_HEAD = ('integral', 't2_command', 'omega_ref', 'engaged', 'calm_s', 'saturated_s')
+STATE_HEAD = ('integral', 't2_command', 'omega_ref', 'engaged', 'calm_s', 'saturated_s', 'target', 'detour')
 assert STATE_HEAD[:3] == CONTROLLER.state[:3]   # the controller's slots: its output kernel serves
 HAND_BACK_S = 1.0  # [s] the LQG's raw command beyond the limits this long (net of the time within): hand back
 BRING_UP, ENGAGED = 0.0, 1.0
@@ -131,10 +133,10 @@ def _toward(value, target, up, down):
 
 @kernel
 def _bring_up(x, u, p, target):
-    """The soft speed loop (soft_torque's, on the string's equivalent) toward max(target, start_speed) at
-    setpoint_ramp; returns (raw command, whether the table speed is within handover_band of a reached goal)."""
+    """The soft speed loop (soft_torque's, on the string's equivalent) toward max(target, start_speed) (after a
+    hand-back: toward the target) at setpoint_ramp; returns (raw command, whether the table speed is within handover_band of a reached goal)."""
     dt = p[P.dt]
-    goal = max(target, p[P.start_speed]) if target > 0.0 else target
+    goal = max(target, p[P.start_speed]) if target > 0.0 and x[X.detour] != 0.0 else target
     step = p[P.setpoint_ramp] * dt
     ref = goal if step <= 0.0 else _toward(x[X.omega_ref], goal, step, step)
     e = ref - u[0]
@@ -199,15 +201,19 @@ def update(t, x, u, p):
     values = p[P.setpoint_count + 1 + n:P.setpoint_count + 1 + 2 * n]
     target = setpoint_at(t, times, values, p[P.linear_setpoint] != 0.0)
     dt, t_min, t_max = p[P.dt], p[P.torque_min], p[P.torque_max]
-    if target <= 0.0:
-        x[X.engaged], x[X.calm_s] = BRING_UP, 0.0
+    if target != x[X.target]:                   # a new setpoint: the bring-up goes by start_speed again
+        if target <= 0.0 and x[X.target] > 0.0:
+            x[X.engaged], x[X.calm_s], x[X.integral] = BRING_UP, 0.0, 0.0   # to rest: the soft loop, reset
+        x[X.target], x[X.detour] = target, 1.0
     if x[X.engaged] == ENGAGED:
-        x[X.omega_ref] = _toward(x[X.omega_ref], target, p[P.setpoint_ramp] * dt, p[P.descent_rate] * dt)
+        up = p[P.setpoint_ramp] * dt if p[P.setpoint_ramp] > 0.0 else math.inf
+        x[X.omega_ref] = _toward(x[X.omega_ref], target, up, p[P.descent_rate] * dt)
         raw = _correct(x, u, p, x[X.omega_ref])
         saturated = not t_min <= raw <= t_max
         x[X.saturated_s] = x[X.saturated_s] + dt if saturated else max(0.0, x[X.saturated_s] - dt)
         if x[X.saturated_s] > HAND_BACK_S:    # far from the linear string: the bring-up again, its integral
-            x[X.engaged], x[X.calm_s], x[X.saturated_s] = BRING_UP, 0.0, 0.0     # set to the last command
+            x[X.engaged], x[X.calm_s], x[X.saturated_s] = BRING_UP, 0.0, 0.0     # set to the last command,
+            x[X.detour] = 0.0                  # straight to the target now (no new descent until it changes)
             x[X.integral] = (x[X.t2_command] - p[P.c2] * x[X.omega_ref]
                              - p[P.soft_kp] * (x[X.omega_ref] - u[0])) / p[P.soft_ki]
     if x[X.engaged] == BRING_UP:

@@ -148,8 +148,8 @@ def section(pendulum: Rows, string: Rows, out_dir: Path, tuned: Rows | None = No
 
 
 def _floor_text(spec_path: Path | None, lowest: float) -> str:
-    """What the string's growing modes allow a surface-only law just below and at ``lowest`` [rad/s]
-    (nominal rock, the string study's noise): :mod:`drill_twin.study.string_floor`."""
+    """What the string's growing modes allow a law that measures the table speed, just below and at ``lowest``
+    [rad/s] (nominal rock, the string study's noise and rate): :mod:`drill_twin.study.string_floor`."""
     if not math.isfinite(lowest):
         return ''
     spec = load(spec_path or share_dir() / 'studies' / 'string_surface_control.yaml')
@@ -157,19 +157,23 @@ def _floor_text(spec_path: Path | None, lowest: float) -> str:
     at = {w: floor(s, w, 1.0, spec.sigma_omega2, 1.0 / spec.rate_hz) for w in (lowest - 0.5, lowest) if w > 0.0}
     pipe = [m for f in at.values() for m in f.modes if m.frequency_rad_s > 10.0 * equivalent_mode(s)]
     if not pipe:
-        return (f"No mode of the string grows at {' or '.join(num(w, 'rad/s') for w in at)} without a law "
+        return (f"No higher mode of the string grows at {' or '.join(num(w, 'rad/s') for w in at)} without a law "
                 '(`drill_twin.study.string_floor`).')
     m = max(pipe, key=lambda x: x.growth_per_s)
-    floors = ', '.join(f"{num(f.bit_speed_floor_rad_s, 'rad/s')} at {num(w, 'rad/s')}" for w, f in at.items())
+    out = {w: f.bit_speed_floor_rad_s for w, f in at.items() if f.bit_speed_floor_rad_s / w > SEVERITY_MAX}
     text = (f"The other is a mode of the drill pipe at {num(m.frequency_rad_s, 'rad/s')} whose speed at the table "
-            f"is {num(m.top_over_bit)} of the bit's (the top drive's inertia makes the table a node of it). From "
-            f"the table speed, at this noise, no law knows the bit's speed better (std) than {floors} (nominal "
-            "rock, `drill_twin.study.string_floor`): there no surface-only law holds the bit.")
-    free_floor = at[lowest].bit_speed_floor_rad_s
-    if math.sqrt(2.0) * free_floor / lowest > SEVERITY_MAX:
-        text += (f" The free cells at {num(lowest, 'rad/s')} are free for the map's {num(spec.duration_s, 's')} only: "
-                 "the mode, stirred through the table alone, grows from almost nothing (in 400 s runs it has "
-                 "grown: docs/string.md).")
+            f"is {num(m.top_over_bit)} of the bit's (the top drive's inertia makes the table a node of it).")
+    if out:
+        floors = ', '.join(f"{num(f, 'rad/s')} at {num(w, 'rad/s')}" for w, f in out.items())
+        text += (f" From the table speed as measured here ({num(spec.sigma_omega2, 'rad/s')} a sample at "
+                 f"{num(spec.rate_hz, 'Hz')}), no law knows the bit's speed better (std) than {floors} (nominal "
+                 "rock, linearised, once the mode has had time to grow: `drill_twin.study.string_floor`): a "
+                 "severity of at least std / Ω_ref, above the criterion's, so no law measuring the table speed holds "
+                 "the bit there.")
+    if lowest in out:
+        text += (f" The map's free cells at {num(lowest, 'rad/s')} are free because in its {num(spec.duration_s, 's')} "
+                 "the mode, growing from almost nothing, has not grown yet (in 400 s runs on the nominal and "
+                 "1.3× rocks it has: docs/string.md).")
     return text
 
 
