@@ -43,3 +43,19 @@ def test_the_report_refuses_a_string_study_without_its_table_before_any_run(tmp_
                         str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and r.stderr.count('\n') == 1 and 'no cells.parquet there' in r.stderr, r.stderr
     assert not (tmp_path / 'rep').exists()
+
+
+def test_the_section_states_the_paper_step_on_the_paper_equivalent_string_beside_the_pendulum():
+    """The reduction (issue: the paper's PI + compensation step on paper_equivalent against the pendulum, the
+    difference stated in the report): the two runs' bit-speed bands and means agree within 0.5 %, and the
+    section prints them."""
+    from drill_twin.analysis.fmt import num
+    from drill_twin.report.on_string import _reduction_text, reduction
+    r = reduction(ROOT)
+    p, q = r['pendulum'], r['string']
+    for key in ('min', 'max', 'mean'):
+        assert q[key] == pytest.approx(p[key], rel=0.005), key
+    assert 9.0 < p['min'] < p['mean'] < p['max'] < 12.5 and p['stuck'] == q['stuck'] == 0.0
+    text = _reduction_text()
+    for v in (q['min'], q['max'], q['mean'], p['min'], p['max'], p['mean']):
+        assert num(v) in text

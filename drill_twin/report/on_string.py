@@ -3,7 +3,8 @@ on the rig's own string (``studies/string_surface_control.yaml``) and, if run, a
 string's description (``studies/string_tuned_control.yaml``), with why they differ. The counts and speeds
 are read from the studies' rows, the string's torques and impedances from its file (:func:`budget`).
 
-It reads study results, it runs nothing: ``drill-twin report --string-study DIR`` (DIR holds the
+It reads study results and runs only the paper's step on the pendulum and on ``strings/paper_equivalent.yaml``
+(two 60 s monolithic runs, :func:`reduction`): ``drill-twin report --string-study DIR`` (DIR holds the
 ``cells.parquet`` that ``drill-twin study studies/string_surface_control.yaml`` wrote) adds it to the paper
 report, beside the pendulum rows the report computes anyway; without the flag the report is as before.
 Alone: ``python -m drill_twin.report.on_string PENDULUM_DIR STRING_DIR [TUNED_DIR] --out DIR``.
@@ -16,12 +17,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..analysis.fmt import num
-from ..core.config import ConfigError
+from ..analysis.metrics import STUCK_SPEED
+from ..core.config import ConfigError, load_scenario, resolve, twin_config
 from ..core.paths import share_dir
 from ..core.friction import FrictionParams, t_lob_slope
 from ..core.string_equivalent import two_inertia_equivalent
 from ..core.string_plant import string_of
+from ..core.twin import run_monolithic
 from ..host.outputs import write_text
 from ..study.output import heat_maps, read_parquet
 from ..study.cells import SEVERITY_MAX
@@ -116,7 +121,7 @@ def section(pendulum: Rows, string: Rows, out_dir: Path, tuned: Rows | None = No
         return t_lob_slope(w, f.t_d, f.alpha1, f.alpha2, f.alpha3)
     band = [r for r in obs if r['controller'] == 'lqr' and lowest <= r['omega_ref_rad_s'] <= ceiling(r['t_d_scale'])]
     chatter = min((r['t2_at_limit_fraction'] for r in band), default=math.nan)
-    lines += ['', '**Why they differ** (read from the rows):',
+    lines += ['', "**Why they differ** (read from the rows, the string's file, and two runs):", _reduction_text(),
               f"- A ceiling: in steady rotation |T2| ≤ {num(FAIR['torque_max'], 'N m')} pays the wellbore's sliding "
               f"friction ({num(b['sliding'], 'N m')}) + T_d ({num(b['t_d'], 'N m')} × the rock's scale) + "
               f"{num(b['slope'], 'N m s/rad')} (top drive, along-string and bit damping) × Ω, which reaches the limit at "
@@ -145,6 +150,35 @@ def section(pendulum: Rows, string: Rows, out_dir: Path, tuned: Rows | None = No
                  if tuned else ''),
               '']
     return lines
+
+
+def reduction(share: Path | None = None) -> dict[str, dict[str, float]]:
+    """The paper's step (PI + compensation, 10 rad/s, 60 s) on the pendulum and on strings/paper_equivalent.yaml
+    (the shipped scenarios paper_pi_compensation and string_paper_step, monolithic): the bit speed over 40-60 s,
+    its lowest, highest and mean [rad/s] and the share of the time below 0.1 rad/s."""
+    root = share or share_dir()
+    out = {}
+    for label, name in (('pendulum', 'paper_pi_compensation'), ('string', 'string_paper_step')):
+        scenario = load_scenario(root / 'scenarios' / f'{name}.yaml')
+        run = run_monolithic(twin_config(resolve(root / 'config' / 'twin.yaml', scenario)))
+        w = run.omega1[run.t >= 40.0]
+        out[label] = {'min': float(w.min()), 'max': float(w.max()), 'mean': float(w.mean()),
+                      'stuck': float(np.mean(w < STUCK_SPEED))}
+    return out
+
+
+def _reduction_text() -> str:
+    """The section's bullet on :func:`reduction`."""
+    r = reduction()
+    p, q = r['pendulum'], r['string']
+    return (f"- The reduction: the paper's step (PI + compensation to 10 rad/s) on `strings/paper_equivalent.yaml`, "
+            f"the uniform string whose lumped equivalent is Table 1, against the pendulum: bit speed from 40 to 60 s "
+            f"{num(q['min'])} to {num(q['max'], 'rad/s')}, mean {num(q['mean'], 'rad/s')} on the string; "
+            f"{num(p['min'])} to {num(p['max'], 'rad/s')}, mean {num(p['mean'], 'rad/s')} on the pendulum (the "
+            f"means {num(100.0 * (q['mean'] / p['mean'] - 1.0), '%')} apart; below 0.1 rad/s "
+            f"{num(100.0 * q['stuck'], '%')} and {num(100.0 * p['stuck'], '%')} of the time): the distributed model "
+            "of a uniform string is the pendulum, so what separates the realistic string's map from the pendulum's "
+            "lies in that string (its wellbore, BHA, length and modes).")
 
 
 def _floor_text(spec_path: Path | None, lowest: float) -> str:
