@@ -34,7 +34,11 @@ PROCESS_NAMES = frozenset({'subprocess', 'Popen', 'BIN', 'executable', 'LocalClu
 # Pure tests over about 5 s of CPU each (numba compiles, long monolithic sweeps), measured 2026-12-17:
 # left out of the quick mode with ``live``. A node id, or a prefix of one.
 SLOW = ('test_report_claims.py::', 'test_integrator.py::test_integrator_tracks_reference_through_stick_slip',
-        'test_adding_a_device.py::test_monolithic_loop_runs_the_new_device', 'test_linearize.py::')
+        'test_adding_a_device.py::test_monolithic_loop_runs_the_new_device', 'test_linearize.py::',
+        # string_lqg: 150-1200 s string runs, a 321-state Riccati equation, its design table (2026-12-18)
+        'test_string_lqg.py::test_at_3', 'test_string_lqg.py::test_string_lqg_is_free',
+        'test_string_lqg.py::test_the_floor_equals', 'test_string_lqg.py::test_below_about',
+        'test_string_lqg.py::test_its_string_is_the_plants', 'test_report_on_string.py::test_the_section_states')
 
 
 # Tests whose verdict depends on the wall clock (realtime runs, pauses, kills, stops, time-outs): with two
