@@ -142,9 +142,14 @@ def equilibrium(chain: Chain, rock: FrictionParams, omega: float) -> tuple[np.nd
     return below[1:] / chain.stiffness, float(below[0])
 
 
+def estimate_size(cells: int) -> int:
+    """Entries of the estimate z: twists, speeds, bias, the commands in the pipe."""
+    return 2 * cells + 2 + DELAY
+
+
 def row_size(cells: int) -> int:
-    """Entries of one row of :func:`design_table`."""
-    size = 2 * cells + 2 + DELAY
+    """Entries of one row of :func:`design_table`: T2_eq, z_eq, F, K, L."""
+    size = estimate_size(cells)
     return 1 + size + size * size + 2 * size
 
 

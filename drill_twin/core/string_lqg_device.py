@@ -3,12 +3,14 @@
 It takes the controller's place (a device of the entry point group ``drill_twin.devices``, registered by this
 package itself: ``devices: {controller: string_lqg}`` in a scenario, ``controller: [string_lqg]`` in a study).
 It reads the measured table speed only, knows the string file the plant runs (its StringPlantParams are the
-twin's) and Table 1's rock, never the rig's T_d. The LQG is :mod:`drill_twin.core.string_lqg`'s.
+twin's; on the two-inertia plant, strings/paper_equivalent.yaml, Table 1's string) and Table 1's rock, never
+the rig's T_d. The LQG is :mod:`drill_twin.core.string_lqg`'s.
 
 - Bring-up: from rest the string is held by static friction, far from any linearisation. soft_torque's
   speed loop (on the string's two-inertia equivalent) takes the table to max(Omega_ref, ``start_speed``) at
   ``setpoint_ramp``. Below about 3 rad/s a start from rest at Omega_ref ends in the first mode's limit
-  cycle, which the same law holds once it is in it; from above, walking down, the rig stays off it.
+  cycle, which persists under the same law once the rig is in it; from above, walking down, the rig stays off
+  it.
 - Handover: while the table speed stays within ``handover_band`` of the goal, the LQG's filter runs on the
   bring-up's commands (its estimate started at the steady state there, the bias what the command says
   beyond it); after ``handover_s`` the LQG commands.
@@ -34,7 +36,7 @@ from .device import Device, Records, slots
 from .jit import device_kernel, kernel
 from .setpoint import SetpointParams, setpoint_at
 from .spec import param
-from .string_lqg import DELAY, design_table
+from .string_lqg import DELAY, design_table, estimate_size, row_size
 from .string_equivalent import two_inertia_equivalent
 from .string_plant import StringPlantParams, string_of
 
@@ -71,7 +73,7 @@ class StringLqgParams:
 
 
 HEAD_NAMES = ('dt', 'torque_min', 'torque_max', 'setpoint_ramp', 'linear_setpoint', 'grid_step', 'grid_points',
-              'cells', 'start_speed', 'descent_rate', 'handover_band', 'handover_s', 'c2', 'soft_kp', 'soft_ki',
+              'cells', 'size', 'width', 'start_speed', 'descent_rate', 'handover_band', 'handover_s', 'c2', 'soft_kp', 'soft_ki',
               'setpoint_count')
 P = slots(HEAD_NAMES)
 STATE_HEAD = ('integral', 't2_command', 'omega_ref', 'engaged', 'calm_s', 'saturated_s', 'target', 'detour')
@@ -100,15 +102,19 @@ def pack(records: Records, dt: float) -> np.ndarray:
     n = points(c, sp)
     table = design_table(description, CELLS, c.design_slope_scale, dt, c.torque_weight, c.sigma_omega2,
                          c.bias_rate, c.grid_step, n)
-    head = (dt, c.torque_min, c.torque_max, c.setpoint_ramp, float(sp.setpoint_interpolation == 'linear'),
-            c.grid_step, float(n), float(CELLS), c.start_speed, c.descent_rate, c.handover_band, c.handover_s,
-            eq.c2, *soft, float(len(sp.setpoint_times)))
-    return np.concatenate((head, sp.setpoint_times, sp.setpoint_values, table))
+    head = dict(dt=dt, torque_min=c.torque_min, torque_max=c.torque_max, setpoint_ramp=c.setpoint_ramp,
+                linear_setpoint=float(sp.setpoint_interpolation == 'linear'), grid_step=c.grid_step,
+                grid_points=float(n), cells=float(CELLS), size=float(estimate_size(CELLS)),
+                width=float(row_size(CELLS)), start_speed=c.start_speed, descent_rate=c.descent_rate,
+                handover_band=c.handover_band, handover_s=c.handover_s, c2=eq.c2, soft_kp=soft[0], soft_ki=soft[1],
+                setpoint_count=float(len(sp.setpoint_times)))
+    assert tuple(head) == HEAD_NAMES
+    return np.concatenate((tuple(head.values()), sp.setpoint_times, sp.setpoint_values, table))
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
     """At rest, bringing up (the estimate is set when the filter starts)."""
-    return np.zeros(Z + len(estimate_names(CELLS)))
+    return np.zeros(Z + estimate_size(CELLS))
 
 
 @kernel
@@ -116,9 +122,7 @@ def _row(p, ref):
     """(start of the grid row below ``ref``, of the one above, the weight of the one above)."""
     n = int(p[P.setpoint_count])
     base = P.setpoint_count + 1 + 2 * n
-    cells = int(p[P.cells])
-    size = 2 * cells + 2 + DELAY
-    width = 1 + size + size * size + 2 * size
+    size, width = int(p[P.size]), int(p[P.width])
     top = int(p[P.grid_points])
     pos = min(max(ref / p[P.grid_step], 0.0), top - 1.0)
     i = min(int(pos), top - 2)
