@@ -16,14 +16,13 @@ further (anti-windup); it is reset when the setpoint steps to zero.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
 
 from .lqg import STATE as LQG_NAMES
 from .lqg import STATE_SIZE as LQG_STATE
-from .lqg import lqg_command, lqg_predict, lqg_start, schedule
+from .lqg import grid_points, lqg_command, lqg_predict, lqg_start, schedule
 from .control_laws import (lqr_gains, lqr_law, soft_torque_gains, soft_torque_law, string_impedance,
                            top_torque_estimate, z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
@@ -117,8 +116,7 @@ def pack(records: Records, dt: float) -> np.ndarray:
 
 def lqg_points(c: ControllerParams, sp: SetpointParams) -> int:
     """Grid points of lqg's schedule: Omega_ref = 0 to lqg_grid_max, or to the profile's highest setpoint."""
-    top = max((c.lqg_grid_max, *sp.setpoint_values))
-    return max(2, int(math.ceil(top / c.lqg_grid_step - 1e-9)) + 1)
+    return grid_points(c.lqg_grid_step, c.lqg_grid_max, sp.setpoint_values)
 
 
 def lqg_table(s: DrillstringParams, c: ControllerParams, sp: SetpointParams, dt: float) -> np.ndarray:

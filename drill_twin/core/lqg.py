@@ -29,6 +29,7 @@ Units: SI (rad, rad/s, N m, s).
 """
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -57,13 +58,20 @@ def delayed_model(j1: float, j2: float, c1: float, c2: float, k: float, slope: f
     """(F, G): the string linearised with friction slope ``slope`` [N m s/rad] at the bit, T_bias constant, its
     input ``delay`` samples late: z = (twist, Omega1, Omega2, T_bias, c_k-1 ... c_k-delay), z+ = F z + G c."""
     a, b = string_model(j1, j2, c1 + slope, c2, k, dt)
-    n = 4 + delay
+    return with_delay(a, b, delay)
+
+
+def with_delay(a: np.ndarray, b: np.ndarray, delay: int = DELAY) -> tuple[np.ndarray, np.ndarray]:
+    """(F, G) of x+ = a x + b c with the command ``delay`` samples late: z = (x, c_k-1 ... c_k-delay),
+    z+ = F z + G c (the twin's schedule; also string_lqg's model)."""
+    m = a.shape[0]
+    n = m + delay
     f = np.zeros((n, n))
-    f[:4, :4], f[:4, n - 1] = a, b[:, 0]   # the plant gets the oldest command in the pipe
-    for i in range(4, n - 1):
+    f[:m, :m], f[:m, n - 1] = a, b[:, 0]   # the plant gets the oldest command in the pipe
+    for i in range(m, n - 1):
         f[i + 1, i] = 1.0                    # the pipe moves on a sample
     g = np.zeros((n, 1))
-    g[4, 0] = 1.0
+    g[m, 0] = 1.0
     return f, g
 
 
@@ -117,6 +125,11 @@ def schedule(s: DrillstringParams, rock: FrictionParams, dt: float, rho: float, 
         f, g = delayed_model(s.j1, s.j2, s.c1, s.c2, s.k, slope, dt)
         rows.append(np.concatenate(((twist, torque, slope), f.ravel(), lqr_gain(f, g, rho, FORGET))))
     return np.concatenate(rows)
+
+
+def grid_points(step: float, grid_max: float, setpoints) -> int:
+    """Points of a schedule over Omega_ref = 0, step, ... up to grid_max or the highest setpoint [rad/s]."""
+    return max(2, int(math.ceil(max((grid_max, *setpoints)) / step - 1e-9)) + 1)
 
 
 @kernel

@@ -31,11 +31,11 @@ from functools import lru_cache
 import numpy as np
 
 from .friction import FrictionParams, t_lob, t_lob_slope
-from .lqg import FORGET, Q_FLOOR
+from .lqg import DELAY, FORGET, Q_FLOOR, with_delay
+from .observer import _discretise
 from .string_file import StringDescription
 from .string_grid import discretise
 
-DELAY = 2         # samples from a command to the plant (the twin's schedule: controller -> drive -> plant)
 TORQUE = 1000.0   # [N m] the torque unit of the Riccati equations (their conditioning), not a knob
 RIGID_SHARE = 0.1  # the bottom sections lumped rigid hold at most this share of the string's compliance
 
@@ -79,7 +79,6 @@ def design_chain(s: StringDescription, cells: int) -> Chain:
 def linear_model(chain: Chain, slope: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """(F, G) per sample ``dt`` in torque units of TORQUE: z = (twists N, speeds N + 1, bias, c_k-1, c_k-2),
     z+ = F z + G c; ``slope`` [N m s/rad] adds to the bottom node's damping."""
-    from scipy.linalg import expm
     j, k, d = chain.inertia, chain.stiffness, chain.damping.copy()
     d[-1] += slope
     n = chain.springs
@@ -96,17 +95,7 @@ def linear_model(chain: Chain, slope: float, dt: float) -> tuple[np.ndarray, np.
         a[n + i, n + i] = -d[i] / j[i]
     a[2 * n, size - 1] = -TORQUE / j[-1]          # the bias loads the bottom node
     b[n, 0] = TORQUE / j[0]
-    m = np.zeros((size + 1, size + 1))
-    m[:size, :size], m[:size, size:] = a, b
-    e = expm(m * dt)
-    full = size + DELAY
-    f = np.zeros((full, full))
-    f[:size, :size], f[:size, full - 1] = e[:size, :size], e[:size, size]
-    for i in range(size, full - 1):
-        f[i + 1, i] = 1.0
-    g = np.zeros((full, 1))
-    g[size, 0] = 1.0
-    return f, g
+    return with_delay(*_discretise(a, b, dt))
 
 
 def gains(chain: Chain, slope: float, dt: float, torque_weight: float, sigma_omega2: float,

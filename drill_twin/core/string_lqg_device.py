@@ -31,11 +31,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .control_laws import soft_torque_gains, soft_torque_law
-from .controller import CONTROLLER
+from .controller import CONTROLLER, integrate
 from .device import Device, Records, slots
 from .jit import device_kernel, kernel
 from .setpoint import SetpointParams, setpoint_at
 from .spec import param
+from .lqg import _at, grid_points
 from .string_lqg import DELAY, design_table, estimate_size, row_size
 from .string_equivalent import two_inertia_equivalent
 from .string_plant import StringPlantParams, string_of
@@ -84,11 +85,6 @@ X = slots(STATE_HEAD)
 Z = len(STATE_HEAD)     # the estimate starts here
 
 
-def points(c: StringLqgParams, sp: SetpointParams) -> int:
-    top = max((c.grid_max, *sp.setpoint_values))
-    return max(2, int(math.ceil(top / c.grid_step - 1e-9)) + 1)
-
-
 def estimate_names(cells: int) -> tuple[str, ...]:
     return (tuple(f'twist_{i}' for i in range(cells)) + tuple(f'omega_{i}' for i in range(cells + 1))
             + ('bias',) + tuple(f'command_{i + 1}' for i in range(DELAY)))
@@ -99,7 +95,7 @@ def pack(records: Records, dt: float) -> np.ndarray:
     description = string_of(records[StringPlantParams])[0]
     eq = two_inertia_equivalent(description)
     soft = soft_torque_gains(eq.j1, eq.j2, eq.c2, eq.k)
-    n = points(c, sp)
+    n = grid_points(c.grid_step, c.grid_max, sp.setpoint_values)
     table = design_table(description, CELLS, c.design_slope_scale, dt, c.torque_weight, c.sigma_omega2,
                          c.bias_rate, c.grid_step, n)
     head = dict(dt=dt, torque_min=c.torque_min, torque_max=c.torque_max, setpoint_ramp=c.setpoint_ramp,
@@ -145,8 +141,7 @@ def _bring_up(x, u, p, target):
     ref = goal if step <= 0.0 else _toward(x[X.omega_ref], goal, step, step)
     e = ref - u[0]
     raw = soft_torque_law(x[X.integral], ref, u[0], p[P.c2], p[P.soft_kp], p[P.soft_ki])
-    if not ((raw > p[P.torque_max] and e > 0.0) or (raw < p[P.torque_min] and e < 0.0)):
-        x[X.integral] += e * dt
+    x[X.integral] = integrate(x[X.integral], e, raw, 0.0, dt, p[P.torque_min], p[P.torque_max], 0.0)
     x[X.omega_ref] = ref
     return raw, ref > 0.0 and ref == goal and abs(e) <= p[P.handover_band] * ref
 
@@ -157,8 +152,8 @@ def _start(x, p, ref):
     lo, hi, w, size = _row(p, ref)
     z = x[Z:Z + size]
     for j in range(size):
-        z[j] = p[lo + 1 + j] + w * (p[hi + 1 + j] - p[lo + 1 + j])
-    z[size - DELAY - 1] = x[X.t2_command] - (p[lo] + w * (p[hi] - p[lo]))
+        z[j] = _at(p, lo, hi, w, 1 + j)
+    z[size - DELAY - 1] = x[X.t2_command] - _at(p, lo, hi, w, 0)
     for j in range(DELAY):
         z[size - DELAY + j] = x[X.t2_command]
 
@@ -172,11 +167,11 @@ def _correct(x, u, p, ref):
     ko, lo_ = 1 + size + size * size, 1 + size + size * size + size
     innovation = u[0] - z[cells]
     for j in range(size):
-        z[j] += (p[lo + lo_ + j] + w * (p[hi + lo_ + j] - p[lo + lo_ + j])) * innovation
-    command = p[lo] + w * (p[hi] - p[lo])
+        z[j] += _at(p, lo, hi, w, lo_ + j) * innovation
+    command = _at(p, lo, hi, w, 0)
     for j in range(size):
-        eq = p[lo + 1 + j] + w * (p[hi + 1 + j] - p[lo + 1 + j])
-        command -= (p[lo + ko + j] + w * (p[hi + ko + j] - p[lo + ko + j])) * (z[j] - eq)
+        eq = _at(p, lo, hi, w, 1 + j)
+        command -= _at(p, lo, hi, w, ko + j) * (z[j] - eq)
     return command
 
 
@@ -187,12 +182,12 @@ def _predict(x, p, ref, command):
     z = x[Z:Z + size]
     d = np.empty(size)
     for j in range(size):
-        d[j] = z[j] - (p[lo + 1 + j] + w * (p[hi + 1 + j] - p[lo + 1 + j]))
+        d[j] = z[j] - _at(p, lo, hi, w, 1 + j)
     fo = 1 + size
     for r in range(size):
-        acc = p[lo + 1 + r] + w * (p[hi + 1 + r] - p[lo + 1 + r])
+        acc = _at(p, lo, hi, w, 1 + r)
         for j in range(size):
-            acc += (p[lo + fo + r * size + j] + w * (p[hi + fo + r * size + j] - p[lo + fo + r * size + j])) * d[j]
+            acc += _at(p, lo, hi, w, fo + r * size + j) * d[j]
         z[r] = acc
     z[size - DELAY] = command        # G: the command sent enters the pipe
 
