@@ -425,13 +425,23 @@ def test_a_killed_recorder_leaves_all_but_the_last_second_and_repair_keeps_the_p
     assert len(got) >= second_before
 
 
-def test_a_second_twin_on_the_same_domain_and_namespace_is_refused_at_once(tmp_path, ros_domain):
+def test_a_second_twin_on_the_same_domain_and_namespace_is_refused_at_once(tmp_path, ros_domain, rclpy_context):
     """A twin node already runs on this domain in /drill (a realtime plant here): a run there ends
     at its start with exit 2, naming the domain, the namespace and how to separate them, instead of
     mixing the other's samples into its own (or timing out a lockstep step 30 s later)."""
     import subprocess
+
+    import rclpy
     other = subprocess.Popen([str(BIN / 'plant')], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
+        # "already runs": the other plant is up in the graph before this run starts (its imports
+        # can take seconds on a loaded machine, and a run that starts first sees it only later)
+        probe = rclpy.create_node('probe', context=rclpy_context)
+        end = time.monotonic() + 60.0
+        while ('plant', '/drill') not in probe.get_node_names_and_namespaces():
+            assert other.poll() is None and time.monotonic() < end, 'the other plant never came up'
+            time.sleep(0.1)
+        probe.destroy_node()
         scenario = replace(load_scenario(ROOT / 'scenarios' / 'paper_pi_compensation.yaml'), duration_s=60.0)
         result = run_scenario(scenario, resolve(None, scenario), tmp_path / 'run')
     finally:
