@@ -1,4 +1,4 @@
-"""lqg, the surface-only law designed on the nominal rock: where the oracle (which knows the rock) reaches the
+"""lqg, the surface-only law that starts on the nominal rock and learns the rock: where the oracle (which knows the rock) reaches the
 information bound, lqg does too and lqr does not; it commands exactly as lqr until the rig is at speed and its
 filter has run; a command beyond the limits hands back to lqr without a bump; it needs no friction estimate."""
 from __future__ import annotations
@@ -22,9 +22,10 @@ SEEDS = (1, 2, 3, 4, 5)
 LATE = int(LATE_S * SPEC.rate_hz)
 
 
-def late_std(law: str, omega_ref: float, t_d_scale: float, seed: int) -> float:
+def late_std(law: str, omega_ref: float, t_d_scale: float, seed: int, **params) -> float:
+    axes = tuple((f'controller.{k}', v) for k, v in params.items())
     run = run_monolithic(cell_config(replace(SPEC, noise_seed=seed), Cell(0, omega_ref, t_d_scale, law, 'observer',
-                                                                          1.0, True)))
+                                                                          1.0, True, axes)))
     return float(np.std(run.omega1[-LATE:]))
 
 
@@ -37,6 +38,37 @@ def test_lqg_is_within_1_3_of_the_bound_where_lqr_is_not(omega_ref, t_d_scale):
     lqg = np.median([late_std('lqg', omega_ref, t_d_scale, s) for s in SEEDS]) / bound
     lqr = np.median([late_std('lqr', omega_ref, t_d_scale, s) for s in SEEDS]) / bound
     assert lqg < 1.3 < lqr, (lqg, lqr)
+
+
+@pytest.mark.parametrize('t_d_scale', [1.15, 1.3])
+def test_on_a_heavier_rock_than_it_is_designed_on_lqg_learns_the_rock_and_reaches_the_bound(t_d_scale):
+    """1.0 rad/s, where the friction slope is steepest (-598 and -676 N m s/rad on these rocks against -520
+    on Table 1's): designed on Table 1's rock and kept there it is several times the bound; estimating the
+    rock it is within 1.3x (median over five seeds; measured 2026-12-18: 5.8 and 4.6 against 1.13 and 1.25)."""
+    bound = bound_std(SPEC, 1.0, t_d_scale)
+    kept = np.median([late_std('lqg', 1.0, t_d_scale, s, lqg_estimate_rock=False) for s in SEEDS]) / bound
+    learnt = np.median([late_std('lqg', 1.0, t_d_scale, s) for s in SEEDS]) / bound
+    assert learnt < 1.3 < 3.0 < kept, (learnt, kept)
+
+
+def test_the_rock_estimate_puts_the_estimated_bit_torque_on_the_curve_of_the_rock_it_names():
+    """lqg_rock: a bit torque 30 % above Table 1's T_lob at Omega_ref names the 1.3x rock, and the torque
+    the estimate stands for (the table's T_lob plus T_bias) is unchanged; beyond the tables' rocks it stops
+    at the last one and T_bias keeps the rest."""
+    from drill_twin.core.controller import lqg_grid, pack
+    from drill_twin.core.friction import t_lob
+    from drill_twin.core.lqg import ROCK_SCALES, SCALE, STATE_SIZE, lqg_rock
+    cfg = cell_config(SPEC, Cell(0, 1.0, 1.0, 'lqg', 'observer', 1.0, True))
+    records = cfg.device_records(TWIN)['controller']
+    p = pack(records, 0.01)
+    s, rock = cfg.drillstring, FrictionParams()
+    nominal = t_lob(1.0, rock.t_d, rock.alpha1, rock.alpha2, rock.alpha3)
+    for bias, named in ((0.3 * nominal, 1.3), (1.0 * nominal, ROCK_SCALES[1])):
+        z = np.zeros(STATE_SIZE)
+        z[SCALE], z[3] = 1.0, bias
+        lqg_rock(z, lqg_grid(p), 1.0, s.k, s.c1)
+        assert z[SCALE] == pytest.approx(named, rel=1e-9)
+        assert named * nominal + z[3] == pytest.approx(nominal + bias, rel=1e-9)
 
 
 def stepped(cfg, steps: int, switches: dict[int, dict] | None = None) -> np.ndarray:
@@ -139,9 +171,9 @@ def test_its_time_varying_filter_settles_on_the_riccati_solution():
     from drill_twin.core.plant import DrillstringParams
     s, rock, dt, sigma, rate = DrillstringParams(), FrictionParams(), 0.01, 0.05, 0.1
     table = lqg.schedule(s, rock, dt, 1e-9, 0.1, 201)
-    grid = (table, 0.1, 201)
+    grid = (table, 0.1, 201, 1.0, 0.1, 1)   # one table: Table 1's rock
     z = np.zeros(lqg.STATE_SIZE)
-    lqg.lqg_start(z, grid, 2.0, s.k, s.c1, 2.0, 600.0, 0.0, 1400.0, 1400.0)
+    lqg.lqg_start(z, grid, 2.0, s.k, s.c1, 2.0, 600.0, 0.0, 1400.0, 1400.0, 1.0)
     for _ in range(60000):
         lqg.lqg_command(z, grid, 2.0, 2.0, sigma ** 2)
         lqg.lqg_predict(z, grid, 2.0, 1400.0, rate ** 2 * dt)
@@ -153,12 +185,12 @@ def test_its_time_varying_filter_settles_on_the_riccati_solution():
     prior = solve_discrete_are(f.T, c.T, q, np.array([[sigma ** 2]]))
     lqg.lqg_command(z, grid, 2.0, 2.0, sigma ** 2)
     posterior = prior - prior @ c.T @ c @ prior / (prior[2, 2] + sigma ** 2)
-    got = z[lqg.SIZE:].reshape(lqg.SIZE, lqg.SIZE)
+    got = z[lqg.SIZE:lqg.SCALE].reshape(lqg.SIZE, lqg.SIZE)
     assert np.allclose(got[:4, :4], posterior[:4, :4], rtol=1e-6, atol=1e-14), (got[:4, :4], posterior[:4, :4])
 
 
 def test_a_running_controller_refuses_a_switch_into_lqg():
-    """Its gain table takes about 0.3 s to build: set at start-up only (a running node refuses the change
+    """Its gain tables take about half a second to build: set at start-up only (a running node refuses the change
     with this reason); out of it, or changes of its runtime parameters, are taken."""
     from drill_twin.core.spec import ParameterError
     with pytest.raises(ParameterError, match="mode='lqg' is set at start-up only"):

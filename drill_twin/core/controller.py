@@ -16,13 +16,12 @@ further (anti-windup); it is reset when the setpoint steps to zero.
 """
 from __future__ import annotations
 
-from dataclasses import replace
 
 import numpy as np
 
 from .lqg import STATE as LQG_NAMES
 from .lqg import STATE_SIZE as LQG_STATE
-from .lqg import grid_points, lqg_command, lqg_predict, lqg_start, schedule
+from .lqg import ROCK_SCALES, grid_points, lqg_command, lqg_predict, lqg_rock, lqg_start, rock_scales, schedule
 from .control_laws import (lqr_gains, lqr_law, soft_torque_gains, soft_torque_law, string_impedance,
                            top_torque_estimate, z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
@@ -82,7 +81,7 @@ HEAD_NAMES = ('dt', 'kp', 'ki', 'c2_feedforward', 'torque_min', 'torque_max', 'm
               'z_mean_time_constant', 'j2', 'c2', 'c1', 'k', 'lqr_k_twist', 'lqr_k_omega1', 'lqr_k_omega2',
               'lqr_k_integral', 'lqr_friction_time_constant', 'lqr_twist_holds_friction', 'lqr_omega2_estimate',
               'lqg_grid_step', 'lqg_grid_points', 'lqg_handover_band', 'lqg_handover_s', 'lqg_filter_s', 'lqg_handover_step',
-              'lqg_sigma2', 'lqg_q_bias')
+              'lqg_sigma2', 'lqg_q_bias', 'lqg_scale_lo', 'lqg_scale_step', 'lqg_tables', 'lqg_design_scale')
 X, U = slots(STATE), slots(INPUTS)
 P = slots(HEAD_NAMES + ('setpoint_count',))
 HEAD = len(HEAD_NAMES)
@@ -93,6 +92,7 @@ def pack(records: Records, dt: float) -> np.ndarray:
     gains = lqr_gains(s.j1, s.j2, s.c1, s.c2, s.k, c.lqr_design_slope, dt, c.lqr_q_twist, c.lqr_q_omega1,
                       c.lqr_q_omega2, c.lqr_q_integral, c.lqr_torque_scale) if c.mode in ('lqr', 'lqg') else (0.0,) * 4
     soft = soft_torque_gains(s.j1, s.j2, s.c2, s.k, c.soft_damping_scale, c.soft_ki_scale)
+    rocks = rock_scales(c.lqg_estimate_rock, c.lqg_design_t_d_scale)
     head = dict(
         dt=dt, kp=c.kp, ki=c.ki, c2_feedforward=c.c2_feedforward, torque_min=c.torque_min,
         torque_max=c.torque_max, mode=float(CONTROLLER_MODES.index(c.mode)),
@@ -107,7 +107,9 @@ def pack(records: Records, dt: float) -> np.ndarray:
         lqg_grid_step=c.lqg_grid_step, lqg_grid_points=float(lqg_points(c, sp)),
         lqg_handover_band=c.lqg_handover_band, lqg_handover_s=c.lqg_handover_s, lqg_filter_s=c.lqg_filter_s,
         lqg_handover_step=c.lqg_handover_step,
-        lqg_sigma2=c.lqg_sigma_omega2 ** 2, lqg_q_bias=c.lqg_bias_rate ** 2 * dt)
+        lqg_sigma2=c.lqg_sigma_omega2 ** 2, lqg_q_bias=c.lqg_bias_rate ** 2 * dt,
+        lqg_scale_lo=rocks[0], lqg_scale_step=ROCK_SCALES[2], lqg_tables=float(len(rocks)),
+        lqg_design_scale=c.lqg_design_t_d_scale)
     assert tuple(head) == HEAD_NAMES
     table = lqg_table(s, c, sp, dt) if c.mode == 'lqg' else np.zeros(0)
     return np.concatenate((tuple(head.values()), (float(len(sp.setpoint_times)),), sp.setpoint_times,
@@ -120,10 +122,9 @@ def lqg_points(c: ControllerParams, sp: SetpointParams) -> int:
 
 
 def lqg_table(s: DrillstringParams, c: ControllerParams, sp: SetpointParams, dt: float) -> np.ndarray:
-    """lqg's gain table, designed on Table 1's rock (T_d scaled by lqg_design_t_d_scale), never the rig's."""
-    rock = FrictionParams()
-    return schedule(s, replace(rock, t_d=rock.t_d * c.lqg_design_t_d_scale), dt, c.lqg_torque_weight,
-                    c.lqg_grid_step, lqg_points(c, sp))
+    """lqg's gain tables, designed on Table 1's rock (T_d scaled by :func:`rock_scales`), never the rig's."""
+    rocks = rock_scales(c.lqg_estimate_rock, c.lqg_design_t_d_scale)
+    return schedule(s, FrictionParams(), dt, c.lqg_torque_weight, c.lqg_grid_step, lqg_points(c, sp), rocks)
 
 
 def initial(records: Records, dt: float) -> np.ndarray:
@@ -167,8 +168,10 @@ def lqr_command(x, u, p, ref, compensate):
 
 @kernel
 def lqg_grid(p):
-    """lqg's gain table (the parameter vector after the setpoint profile), grid step [rad/s] and points."""
-    return p[P.setpoint_count + 1 + 2 * int(p[P.setpoint_count]):], p[P.lqg_grid_step], int(p[P.lqg_grid_points])
+    """lqg's gain tables (the parameter vector after the setpoint profile), grid step [rad/s] and points, the
+    lowest rock scale, the scales' step and the number of tables."""
+    return (p[P.setpoint_count + 1 + 2 * int(p[P.setpoint_count]):], p[P.lqg_grid_step], int(p[P.lqg_grid_points]),
+            p[P.lqg_scale_lo], p[P.lqg_scale_step], int(p[P.lqg_tables]))
 
 
 @kernel
@@ -190,6 +193,8 @@ def lqg_mode(x, u, p, ref, lqr_error, lqr_raw, t_min, t_max):
     in_band = abs(x[X.lqg_omega1] - ref) <= p[P.lqg_handover_band] * ref
     holds = in_band and t_min <= candidate <= t_max
     if x[X.lqg_engaged] == FILTERING:  # on lqr's commands, until its own holds and is near the last sent
+        if x[X.lqg_calm_s] >= p[P.lqg_filter_s]:   # settled: it learns the rock from now on
+            lqg_rock(lqg_estimate(x), lqg_grid(p), ref, p[P.k], p[P.c1])
         if not holds or x[X.lqg_calm_s] < p[P.lqg_filter_s] or abs(candidate - x[X.command_1]) > p[P.lqg_handover_step]:
             return lqr_error, lqr_raw    # (its early estimates stray: no hand-back while it filters)
         x[X.lqg_engaged] = COMMANDING
@@ -228,7 +233,7 @@ def handover(x, u, p, ref):
     if x[X.lqg_calm_s] >= p[P.lqg_handover_s]:
         x[X.lqg_engaged], x[X.lqg_calm_s] = FILTERING, 0.0
         lqg_start(lqg_estimate(x), lqg_grid(p), ref, p[P.k], p[P.c1], u[U.omega1_hat], u[U.string_torque_hat],
-                  u[U.twist_rate_hat], x[X.command_1], x[X.command_2])
+                  u[U.twist_rate_hat], x[X.command_1], x[X.command_2], p[P.lqg_design_scale])
 
 
 @device_kernel

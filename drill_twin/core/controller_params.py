@@ -84,9 +84,13 @@ class ControllerParams:
                                      min=0.0, min_exclusive=True, max=1.0)
     lqg_sigma_omega2: float = param(0.05, 'rad/s', 'lqg: table speed noise a sample its Kalman filter assumes',
                                     'the studies\' noise', min=0.0, min_exclusive=True, max=100.0)
-    lqg_design_t_d_scale: float = param(1.0, '-', "lqg: the rock it is designed on, as a multiple of Table 1's T_d "
-                                        '(it never reads the twin\'s rock)', 'Table 1 (nominal)', min=0.0,
+    lqg_design_t_d_scale: float = param(1.0, '-', "lqg: the rock it starts on (without lqg_estimate_rock, the one "
+                                        "it is designed on), as a multiple of Table 1's T_d (it never reads the "
+                                        "twin's rock)", 'Table 1 (nominal)', min=0.0,
                                         min_exclusive=True, max=100.0)
+    lqg_estimate_rock: bool = param(True, '-', "lqg: while its filter runs on lqr's commands it estimates the rock "
+                                    "(T_d, from the bit torque it estimates) and commands with that rock's gains "
+                                    '(else always those of the rock it is designed on)', 'chosen (studies)')
     lqg_grid_step: float = param(0.1, 'rad/s', 'lqg: spacing of the Omega_ref grid its gains are scheduled on '
                                  '(at most 2000 grid points)', 'chosen', min=0.01, max=0.5)
     lqg_grid_max: float = param(20.0, 'rad/s', "lqg: highest Omega_ref of its grid, or the profile's highest "
@@ -113,8 +117,8 @@ class ControllerParams:
                                  'must be at most 2000 grid points (each is a Riccati solution)')
 
     def check_runtime_change(self, before: 'ControllerParams') -> None:
-        """A change while running: into lqg only at start-up (its gain table takes about 0.3 s to build,
-        30 steps at 100 Hz: its peers would declare the controller dead)."""
+        """A change while running: into lqg only at start-up (its gain tables take about half a second to build,
+        50 steps at 100 Hz: its peers would declare the controller dead)."""
         if self.mode == 'lqg' and before.mode != 'lqg':
-            raise ParameterError("mode='lqg' is set at start-up only (its gain table takes about 0.3 s to build); "
+            raise ParameterError("mode='lqg' is set at start-up only (its gain tables take about half a second to build); "
                                  'restart the controller with mode lqg')

@@ -3,10 +3,14 @@
 It is the oracle of :mod:`drill_twin.study.noise_floor` made honest: LQR on the bit speed with nearly free
 torque, on a Kalman filter of the measured table speed, but
 
-- designed on the *nominal* rock (Table 1's T_d, or ``lqg_design_t_d_scale`` times it), linearised at each
-  Omega_ref of a grid; the gains in use are those of the Omega_ref in use, linearly between grid points;
-- the rock's misfit (its other T_d and slope, the drive's lag) is left to one estimated state, a torque on
-  the bit modelled as a random walk of ``lqg_bias_rate`` N m/s^0.5, which the LQR cancels;
+- designed on rocks of Table 1's friction curve (T_d from 0.6 to 1.5 times Table 1's, ROCK_SCALES), each
+  linearised at each Omega_ref of a grid; the gains in use are those of the Omega_ref in use and of the rock
+  it estimates, linearly between grid points and rocks;
+- the rock's misfit (its other T_d and slope, the drive's lag) is first left to one estimated state, a torque
+  on the bit modelled as a random walk of ``lqg_bias_rate`` N m/s^0.5, which the LQR cancels; once its filter
+  has run ``lqg_filter_s`` on lqr's commands it takes the rock whose T_lob at Omega_ref is the bit torque it
+  estimates (:func:`lqg_rock`, each sample until it commands; ``lqg_estimate_rock`` false: always the rock
+  ``lqg_design_t_d_scale`` it starts on);
 - on the twin's latency: its command reaches the plant two samples later (one per hop: controller -> drive
   -> plant, the Jacobi schedule) and the table speed it reads is one sample old; its own commands are the
   known input, not the noisy T2 measured (the drive's 5 ms current loop, 86 % of a step in one 10 ms sample,
@@ -30,6 +34,7 @@ Units: SI (rad, rad/s, N m, s).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -43,8 +48,13 @@ DELAY = 2             # samples from a command to the plant's input: fixed by th
                       # drive -> plant), not a knob (lqg_start and the pipe in lqg_predict assume 2)
 ESTIMATE = ('twist', 'omega1', 'omega2', 't_bias') + tuple(f'command_{i + 1}' for i in range(DELAY))
 SIZE = len(ESTIMATE)  # twist, Omega1, Omega2, T_bias, then the commands sent but not yet applied, newest first
-STATE = tuple(f'lqg_{n}' for n in ESTIMATE) + tuple(f'lqg_p_{i}' for i in range(SIZE * SIZE))
-STATE_SIZE = len(STATE)   # the estimate and its error covariance P (row-major): the controller's state holds them
+STATE = tuple(f'lqg_{n}' for n in ESTIMATE) + tuple(f'lqg_p_{i}' for i in range(SIZE * SIZE)) + ('lqg_rock_scale',)
+STATE_SIZE = len(STATE)   # the estimate, its error covariance P (row-major) and the rock it designs on (T_d over
+                          # Table 1's): the controller's state holds them
+SCALE = SIZE + SIZE * SIZE   # where the rock scale sits in that state
+ROCK_SCALES = (0.6, 1.5, 0.1)   # [-] lqg_estimate_rock: lowest and highest T_d multiple of Table 1's its gain
+                                # tables span, and their spacing (gains linearly between two tables)
+SAME_SLOPE = 0.5      # [N m s/rad] a table's grid point whose slope is this close to the first table's shares its F, K
 START_SPREAD = (0.3, 0.2, 0.2, 500.0)   # [rad, rad/s, rad/s, N m] the error of the observer's estimate lqg starts
 # from, taken wide: lqr commands while the filter corrects it (at 3 rad/s 1.17x the bound on the 1.3x rock against
 # 1.34x with (0.1, 0.05, 0.05, 50))
@@ -114,17 +124,33 @@ def operating_point(s: DrillstringParams, rock: FrictionParams, omega_ref: float
 
 @lru_cache(maxsize=8)
 def schedule(s: DrillstringParams, rock: FrictionParams, dt: float, rho: float, step: float,
-             points: int) -> np.ndarray:
-    """The gain table, one ROW per Omega_ref = 0, step, ... [rad/s]: ``rock``'s equilibrium twist [rad] and T2
-    [N m] there, its friction slope [N m s/rad], then F (row-major) of :func:`delayed_model` and K of
-    :func:`lqr_gain` (made once per design in a process: about 0.3 s for 201 points; the caller must not
+             points: int, scales: tuple[float, ...] = (1.0,)) -> np.ndarray:
+    """The gain tables, one per T_d multiple of ``rock`` in ``scales``, each one ROW per Omega_ref = 0, step, ...
+    [rad/s]: that rock's equilibrium twist [rad] and T2 [N m] there, its friction slope [N m s/rad], then F
+    (row-major) of :func:`delayed_model` and K of :func:`lqr_gain` (made once per design in a process: about
+    0.3 s for 201 points, the other tables half as long again: only where their slope differs; the caller must not
     write to it)."""
-    rows = []
-    for i in range(points):
-        slope, twist, torque = operating_point(s, rock, i * step)
-        f, g = delayed_model(s.j1, s.j2, s.c1, s.c2, s.k, slope, dt)
-        rows.append(np.concatenate(((twist, torque, slope), f.ravel(), lqr_gain(f, g, rho, FORGET))))
+    rows, first = [], []
+    for n, scale in enumerate(scales):
+        for i in range(points):
+            slope, twist, torque = operating_point(s, replace(rock, t_d=rock.t_d * scale), i * step)
+            if n and abs(slope - first[i][2]) < SAME_SLOPE:
+                rows.append(np.concatenate(((twist, torque), first[i][2:])))
+                continue
+            f, g = delayed_model(s.j1, s.j2, s.c1, s.c2, s.k, slope, dt)
+            rows.append(np.concatenate(((twist, torque, slope), f.ravel(), lqr_gain(f, g, rho, FORGET))))
+            if not n:
+                first.append(rows[-1])
     return np.concatenate(rows)
+
+
+def rock_scales(estimate_rock: bool, design_scale: float) -> tuple[float, ...]:
+    """The rocks lqg has gain tables for, as T_d over Table 1's: ROCK_SCALES if it estimates the rock, else the
+    one it is designed on."""
+    if not estimate_rock:
+        return (design_scale,)
+    lo, hi, step = ROCK_SCALES
+    return tuple(round(lo + n * step, 9) for n in range(int(round((hi - lo) / step)) + 1))
 
 
 def grid_points(step: float, grid_max: float, setpoints) -> int:
@@ -139,13 +165,24 @@ def _at(table, lo, hi, w, j):
 
 
 @kernel
-def _row(grid, ref):
-    """(the table, start of the grid row below ``ref``, of the one above, weight of the one above);
-    ``grid`` = (table, step [rad/s], points)."""
-    table, step, points = grid
+def _row(grid, ref, scale):
+    """(the tables, start of the grid row below ``ref`` in the table below ``scale``, of the one above,
+    weight of the one above, the tables' length, weight of the table above); ``grid`` = (tables, step
+    [rad/s], points, lowest scale, scale step, tables)."""
+    table, step, points, scale_lo, scale_step, tables = grid
     pos = min(max(ref / step, 0.0), points - 1.0)
     i = min(int(pos), points - 2)
-    return table, i * ROW, (i + 1) * ROW, pos - i
+    at = min(max((scale - scale_lo) / scale_step, 0.0), tables - 1.0) if tables > 1 else 0.0
+    n = min(int(at), max(tables - 2, 0))
+    return table, (n * points + i) * ROW, (n * points + i + 1) * ROW, pos - i, points * ROW, at - n
+
+
+@kernel
+def _at2(row, j):
+    """Entry ``j`` at a :func:`_row`: linearly between the grid rows, then between the tables."""
+    table, lo, hi, w, length, v = row
+    below = _at(table, lo, hi, w, j)
+    return below if v == 0.0 else below + v * (_at(table, lo + length, hi + length, w, j) - below)
 
 
 @kernel
@@ -159,7 +196,7 @@ def lqg_command(z, grid, ref, omega2_measured, sigma2):
     """Correct the estimate ``z`` (absolute: twist, Omega1, Omega2, T_bias, c_k-1, c_k-2, then its error
     covariance P, row-major; in place) with the measured Omega2 (variance ``sigma2`` [(rad/s)^2]); returns the
     law's command T2_eq - K (z - z_eq) [N m], before any limit."""
-    table, lo, hi, w = _row(grid, ref)
+    row = _row(grid, ref, z[SCALE])
     cov = z[SIZE:SIZE + SIZE * SIZE]
     spread = cov[2 * SIZE + 2] + sigma2
     gain = np.empty(SIZE)
@@ -173,10 +210,10 @@ def lqg_command(z, grid, ref, omega2_measured, sigma2):
     innovation = omega2_measured - z[2]
     for j in range(SIZE):
         z[j] += gain[j] * innovation
-    twist_eq, t2_eq = _at(table, lo, hi, w, 0), _at(table, lo, hi, w, 1)
+    twist_eq, t2_eq = _at2(row, 0), _at2(row, 1)
     u = t2_eq
     for j in range(SIZE):
-        u -= _at(table, lo, hi, w, 3 + SIZE * SIZE + j) * (z[j] - _equilibrium(j, twist_eq, t2_eq, ref))
+        u -= _at2(row, 3 + SIZE * SIZE + j) * (z[j] - _equilibrium(j, twist_eq, t2_eq, ref))
     return u
 
 
@@ -184,14 +221,14 @@ def lqg_command(z, grid, ref, omega2_measured, sigma2):
 def lqg_predict(z, grid, ref, command, q_bias):
     """The estimate of the next sample and its P (in place), ``command`` [N m] being what was sent now
     (``q_bias``: the variance T_bias gains a sample)."""
-    table, lo, hi, w = _row(grid, ref)
-    twist_eq, t2_eq = _at(table, lo, hi, w, 0), _at(table, lo, hi, w, 1)
+    row = _row(grid, ref, z[SCALE])
+    twist_eq, t2_eq = _at2(row, 0), _at2(row, 1)
     f = np.empty((SIZE, SIZE))
     d = np.empty(SIZE)
     for r in range(SIZE):
         d[r] = z[r] - _equilibrium(r, twist_eq, t2_eq, ref)
         for j in range(SIZE):
-            f[r, j] = _at(table, lo, hi, w, 3 + r * SIZE + j)
+            f[r, j] = _at2(row, 3 + r * SIZE + j)
     for r in range(SIZE):
         acc = 0.0
         for j in range(SIZE):
@@ -214,17 +251,32 @@ def lqg_predict(z, grid, ref, command, q_bias):
 
 
 @kernel
-def lqg_start(z, grid, ref, k, c1, omega1, string_torque, twist_rate, command_1, command_2):
+def lqg_start(z, grid, ref, k, c1, omega1, string_torque, twist_rate, command_1, command_2, scale):
     """The estimate ``z`` (in place) from the observer's bit speed [rad/s], string torque k phi [N m] and twist
-    rate [rad/s], and the two commands last sent [N m]; P from START_SPREAD. T_bias is the bit's torque balance
-    at rest (k phi - C1 Omega1: no friction estimate, whose source may know the rock) beyond the design
-    rock's linearisation."""
-    table, lo, hi, w = _row(grid, ref)
-    bit_torque_nominal = k * _at(table, lo, hi, w, 0) - c1 * ref
+    rate [rad/s], and the two commands last sent [N m], designed on the rock ``scale`` (T_d over Table 1's);
+    P from START_SPREAD. T_bias is the bit's torque balance at rest (k phi - C1 Omega1: no friction estimate,
+    whose source may know the rock) beyond that rock's linearisation."""
+    z[SCALE] = scale
+    row = _row(grid, ref, scale)
+    bit_torque_nominal = k * _at2(row, 0) - c1 * ref
     z[0], z[1], z[2] = string_torque / k, omega1, omega1 + twist_rate
-    z[3] = string_torque - c1 * omega1 - bit_torque_nominal - _at(table, lo, hi, w, 2) * (omega1 - ref)
+    z[3] = string_torque - c1 * omega1 - bit_torque_nominal - _at2(row, 2) * (omega1 - ref)
     z[4], z[5] = command_1, command_2
     for i in range(SIZE * SIZE):
         z[SIZE + i] = 0.0
     for i in range(4):
         z[SIZE + i * SIZE + i] = START_SPREAD[i] ** 2
+
+
+@kernel
+def lqg_rock(z, grid, ref, k, c1):
+    """The rock re-estimated (in place): T_d over Table 1's that puts the estimated bit torque at Omega_ref,
+    the table's T_lob there plus T_bias, on its curve (within ROCK_SCALES); T_bias keeps what is left, so the
+    torque it stands for is unchanged. The gains are then those of that rock."""
+    table, step, points, scale_lo, scale_step, tables = grid
+    bit = k * _at2(_row(grid, ref, z[SCALE]), 0) - c1 * ref    # the rock in use's T_lob at Omega_ref
+    if tables < 2 or bit <= 0.0:
+        return
+    new = min(max(z[SCALE] * (1.0 + z[3] / bit), scale_lo), scale_lo + (tables - 1) * scale_step)
+    z[3] -= k * _at2(_row(grid, ref, new), 0) - c1 * ref - bit
+    z[SCALE] = new
