@@ -42,8 +42,8 @@ def test_lqg_is_within_1_3_of_the_bound_where_lqr_is_not(omega_ref, t_d_scale):
 
 @pytest.mark.parametrize('t_d_scale', [1.15, 1.3])
 def test_on_a_heavier_rock_than_it_is_designed_on_lqg_learns_the_rock_and_reaches_the_bound(t_d_scale):
-    """1.0 rad/s, where the friction slope is steepest (-598 and -676 N m s/rad on these rocks against -520
-    on Table 1's): designed on Table 1's rock and kept there it is several times the bound; estimating the
+    """1.0 rad/s, near where the friction slope is steepest (-452 and -511 N m s/rad on these rocks against
+    -393 on Table 1's): designed on Table 1's rock and kept there it is several times the bound; estimating the
     rock it is within 1.3x (median over five seeds; measured 2026-12-18: 5.8 and 4.6 against 1.13 and 1.25)."""
     bound = bound_std(SPEC, 1.0, t_d_scale)
     kept = np.median([late_std('lqg', 1.0, t_d_scale, s, lqg_estimate_rock=False) for s in SEEDS]) / bound
@@ -199,3 +199,6 @@ def test_a_running_controller_refuses_a_switch_into_lqg():
     ControllerParams(mode='lqg', lqg_handover_s=2.0).check_runtime_change(ControllerParams(mode='lqg'))
     with pytest.raises(ParameterError, match='at most 2000 grid points'):
         ControllerParams(lqg_grid_step=0.01, lqg_grid_max=200.0).check()
+    with pytest.raises(ParameterError, match='lqg_design_t_d_scale=2.0 must be within the rocks lqg has tables for'):
+        ControllerParams(lqg_design_t_d_scale=2.0).check()   # it would start on a rock it has no table for
+    ControllerParams(lqg_design_t_d_scale=2.0, lqg_estimate_rock=False).check()

@@ -6,6 +6,9 @@ from dataclasses import dataclass
 
 from .spec import PAPER, ParameterError, param
 
+ROCK_SCALES = (0.6, 1.5, 0.1)   # [-] lqg_estimate_rock: lowest and highest T_d multiple of Table 1's lqg's gain
+                                # tables span, and their spacing (gains linearly between two tables)
+
 from .modes import CONTROLLER_MODES  # noqa: E402,F401  (defined there, for the CLI)
 ERROR_SIGNS = ('reference_minus_measured', 'paper')
 FAIR = "paper: none (studies: the same for every mode, drill_twin.study.cells.FAIR)"
@@ -84,9 +87,9 @@ class ControllerParams:
                                      min=0.0, min_exclusive=True, max=1.0)
     lqg_sigma_omega2: float = param(0.05, 'rad/s', 'lqg: table speed noise a sample its Kalman filter assumes',
                                     'the studies\' noise', min=0.0, min_exclusive=True, max=100.0)
-    lqg_design_t_d_scale: float = param(1.0, '-', "lqg: the rock it starts on (without lqg_estimate_rock, the one "
-                                        "it is designed on), as a multiple of Table 1's T_d (it never reads the "
-                                        "twin's rock)", 'Table 1 (nominal)', min=0.0,
+    lqg_design_t_d_scale: float = param(1.0, '-', "lqg: the rock it starts on (0.6-1.5 with lqg_estimate_rock; "
+                                        "without it, the one it is designed on), as a multiple of Table 1's T_d (it "
+                                        "never reads the twin's rock)", 'Table 1 (nominal)', min=0.0,
                                         min_exclusive=True, max=100.0)
     lqg_estimate_rock: bool = param(True, '-', "lqg: while its filter runs on lqr's commands it estimates the rock "
                                     "(T_d, from the bit torque it estimates) and commands with that rock's gains "
@@ -112,6 +115,10 @@ class ControllerParams:
     def check(self) -> None:
         if not self.torque_min < self.torque_max:
             raise ParameterError(f'torque_min={self.torque_min!r} must be below torque_max={self.torque_max!r}')
+        lo, hi, _ = ROCK_SCALES
+        if self.lqg_estimate_rock and not lo <= self.lqg_design_t_d_scale <= hi:
+            raise ParameterError(f'lqg_design_t_d_scale={self.lqg_design_t_d_scale!r} must be within the rocks lqg '
+                                 f'has tables for, {lo:g} to {hi:g}, with lqg_estimate_rock (or set it false)')
         if self.lqg_grid_max / self.lqg_grid_step > 2000.0:
             raise ParameterError(f'lqg_grid_max={self.lqg_grid_max!r} / lqg_grid_step={self.lqg_grid_step!r} '
                                  'must be at most 2000 grid points (each is a Riccati solution)')

@@ -39,6 +39,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .controller_params import ROCK_SCALES
 from .friction import FrictionParams, t_lob, t_lob_slope
 from .jit import kernel
 from .observer import string_model
@@ -52,8 +53,6 @@ STATE = tuple(f'lqg_{n}' for n in ESTIMATE) + tuple(f'lqg_p_{i}' for i in range(
 STATE_SIZE = len(STATE)   # the estimate, its error covariance P (row-major) and the rock it designs on (T_d over
                           # Table 1's): the controller's state holds them
 SCALE = SIZE + SIZE * SIZE   # where the rock scale sits in that state
-ROCK_SCALES = (0.6, 1.5, 0.1)   # [-] lqg_estimate_rock: lowest and highest T_d multiple of Table 1's its gain
-                                # tables span, and their spacing (gains linearly between two tables)
 SAME_SLOPE = 0.5      # [N m s/rad] a table's grid point whose slope is this close to the first table's shares its F, K
 START_SPREAD = (0.3, 0.2, 0.2, 500.0)   # [rad, rad/s, rad/s, N m] the error of the observer's estimate lqg starts
 # from, taken wide: lqr commands while the filter corrects it (at 3 rad/s 1.17x the bound on the 1.3x rock against
@@ -274,9 +273,11 @@ def lqg_rock(z, grid, ref, k, c1):
     the table's T_lob there plus T_bias, on its curve (within ROCK_SCALES); T_bias keeps what is left, so the
     torque it stands for is unchanged. The gains are then those of that rock."""
     table, step, points, scale_lo, scale_step, tables = grid
-    bit = k * _at2(_row(grid, ref, z[SCALE]), 0) - c1 * ref    # the rock in use's T_lob at Omega_ref
+    highest = scale_lo + (tables - 1) * scale_step
+    now = min(max(z[SCALE], scale_lo), highest)            # the rock whose table is in use
+    bit = k * _at2(_row(grid, ref, now), 0) - c1 * ref     # its T_lob at Omega_ref
     if tables < 2 or bit <= 0.0:
         return
-    new = min(max(z[SCALE] * (1.0 + z[3] / bit), scale_lo), scale_lo + (tables - 1) * scale_step)
+    new = min(max(now * (1.0 + z[3] / bit), scale_lo), highest)
     z[3] -= k * _at2(_row(grid, ref, new), 0) - c1 * ref - bit
     z[SCALE] = new
