@@ -10,6 +10,8 @@ and says which signals it uses; none reads the true bit speed.
 - lqr: state feedback, designed by LQR on the linearised string with an integrator on the bit speed
   error, plus friction compensation; on the observer's Omega1_hat, k phi_hat and T_lob_hat and the
   measured Omega2.
+
+And the anti-windup every integrating law shares (:func:`integrate`).
 """
 from __future__ import annotations
 
@@ -91,3 +93,14 @@ def soft_torque_gains(j1: float, j2: float, c2: float, k: float, damping_scale: 
     """soft_torque's (k_p [N m s/rad], k_i [N m/rad]) on a two-inertia string: C2 + k_p = damping_scale
     sqrt(k J1), k_i = ki_scale J2 k / J1 (the table's inertia cancelled at the string's mode sqrt(k/J1))."""
     return damping_scale * string_impedance(j1, k) - c2, ki_scale * j2 * k / j1
+
+
+@kernel
+def integrate(integral, e, raw, shortfall, dt, torque_min, torque_max, tolerance):
+    """Anti-windup: integral + e dt unless the command (``raw``) or the drive (``shortfall`` = commanded
+    - delivered) is saturated in the direction ``e`` pushes."""
+    if (raw > torque_max and e > 0.0) or (raw < torque_min and e < 0.0):
+        return integral
+    if tolerance > 0.0 and ((shortfall > tolerance and e > 0.0) or (shortfall < -tolerance and e < 0.0)):
+        return integral
+    return integral + e * dt

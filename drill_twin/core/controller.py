@@ -22,7 +22,7 @@ import numpy as np
 from .lqg import STATE as LQG_NAMES
 from .lqg import STATE_SIZE as LQG_STATE
 from .lqg import ROCK_SCALES, grid_points, lqg_command, lqg_predict, lqg_rock, lqg_start, rock_scales, schedule
-from .control_laws import (lqr_gains, lqr_law, soft_torque_gains, soft_torque_law, string_impedance,
+from .control_laws import (integrate, lqr_gains, lqr_law, soft_torque_gains, soft_torque_law, string_impedance,
                            top_torque_estimate, z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
 from .device import Command, Device, Records, Signal, slots
@@ -55,17 +55,6 @@ def controller_update(integral, omega1, t_lob_hat, omega_ref, dt, closed_loop, e
     if not winding_up:
         integral = integral + e * dt
     return integral, command
-
-
-@kernel
-def integrate(integral, e, raw, shortfall, dt, torque_min, torque_max, tolerance):
-    """Anti-windup: integral + e dt unless the command (``raw``) or the drive (``shortfall`` = commanded
-    - delivered) is saturated in the direction ``e`` pushes."""
-    if (raw > torque_max and e > 0.0) or (raw < torque_min and e < 0.0):
-        return integral
-    if tolerance > 0.0 and ((shortfall > tolerance and e > 0.0) or (shortfall < -tolerance and e < 0.0)):
-        return integral
-    return integral + e * dt
 
 
 # --- the device's vectors, by name: x (state), u (inputs, in the wiring's order), p (parameters: the HEAD
@@ -111,7 +100,7 @@ def pack(records: Records, dt: float) -> np.ndarray:
         lqg_scale_lo=rocks[0], lqg_scale_step=ROCK_SCALES[2], lqg_tables=float(len(rocks)),
         lqg_design_scale=c.lqg_design_t_d_scale)
     assert tuple(head) == HEAD_NAMES
-    table = lqg_table(s, c, sp, dt) if c.mode == 'lqg' else np.zeros(0)
+    table = lqg_table(s, c, sp, dt, rocks) if c.mode == 'lqg' else np.zeros(0)
     return np.concatenate((tuple(head.values()), (float(len(sp.setpoint_times)),), sp.setpoint_times,
                            sp.setpoint_values, table))
 
@@ -121,9 +110,10 @@ def lqg_points(c: ControllerParams, sp: SetpointParams) -> int:
     return grid_points(c.lqg_grid_step, c.lqg_grid_max, sp.setpoint_values)
 
 
-def lqg_table(s: DrillstringParams, c: ControllerParams, sp: SetpointParams, dt: float) -> np.ndarray:
-    """lqg's gain tables, designed on Table 1's rock (T_d scaled by :func:`rock_scales`), never the rig's."""
-    rocks = rock_scales(c.lqg_estimate_rock, c.lqg_design_t_d_scale)
+def lqg_table(s: DrillstringParams, c: ControllerParams, sp: SetpointParams, dt: float,
+              rocks: tuple[float, ...]) -> np.ndarray:
+    """lqg's gain tables, designed on Table 1's rock with T_d scaled by ``rocks`` (:func:`rock_scales`), never
+    the rig's."""
     return schedule(s, FrictionParams(), dt, c.lqg_torque_weight, c.lqg_grid_step, lqg_points(c, sp), rocks)
 
 

@@ -6,10 +6,9 @@ from dataclasses import dataclass
 
 from .spec import PAPER, ParameterError, param
 
+from .modes import CONTROLLER_MODES  # noqa: E402,F401  (defined there, for the CLI)
 ROCK_SCALES = (0.6, 1.5, 0.1)   # [-] lqg_estimate_rock: lowest and highest T_d multiple of Table 1's lqg's gain
                                 # tables span, and their spacing (gains linearly between two tables)
-
-from .modes import CONTROLLER_MODES  # noqa: E402,F401  (defined there, for the CLI)
 ERROR_SIGNS = ('reference_minus_measured', 'paper')
 FAIR = "paper: none (studies: the same for every mode, drill_twin.study.cells.FAIR)"
 

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .control_laws import soft_torque_gains, soft_torque_law
-from .controller import CONTROLLER, integrate
+from .control_laws import integrate
+from .controller import CONTROLLER
 from .device import Device, Records, slots
 from .jit import device_kernel, kernel
 from .setpoint import SetpointParams, setpoint_at
