@@ -194,7 +194,11 @@ def test_a_kp_by_ki_study_maps_kp_by_ki(tmp_path):
 def test_the_scorecard_maps_have_titles_units_and_the_free_cells_in_a_legend(tmp_path):
     from drill_twin.report.scorecard import heat_map
     from drill_twin.study.score import CellScore
-    cells = [CellScore(w, 1.0, 5, free, 0.03, 0.01, True, ratio, 20.0, False, 5000.0, 0.0, 1.0, 2.0)
+    cells = [CellScore(omega_ref_rad_s=w, t_d_scale=1.0, seeds=5, free_seeds=free, tracking_seeds=5,
+                       std_omega1_rad_s=0.03, bound_std_omega1_rad_s=0.01, friction_feeds_bit=True,
+                       ratio_to_bound=ratio, finite_bound_std_omega1_rad_s=0.02, ratio_to_finite_bound=ratio / 2,
+                       settling_time_s=20.0, settles_late=False, peak_t2_N_m=5000.0, t2_at_limit_fraction=0.0,
+                       omega1_hat_rms_error_pct=1.0, t_lob_hat_rms_error_pct=2.0)
              for w, free, ratio in ((1.0, 0, 8.0), (2.0, 5, 2.0))]
     seen = []
     with watching(lambda fig, path: (check_figure(fig, path), seen.append(fig))):

@@ -40,6 +40,17 @@ def test_lqg_is_within_1_3_of_the_bound_where_lqr_is_not(omega_ref, t_d_scale):
     assert lqg < 1.3 < lqr, (lqg, lqr)
 
 
+@pytest.mark.parametrize('omega_ref, t_d_scale', [(3.0, 0.7), (4.0, 1.0)])
+def test_where_no_run_reaches_the_steady_state_bound_lqg_is_within_1_3_of_the_runs_bound(omega_ref, t_d_scale):
+    """At 3 rad/s on the 0.7x rock and at 4 rad/s the string's mode is all but undamped and no estimate converges
+    in 150 s (test_finite_bound): against the bound of the run on each seed's own noise lqg is within 1.3x
+    (median over five seeds; measured 2026-12-18: 1.04 and 1.28), lqr far from it (7.1 and 32)."""
+    from drill_twin.study.score import finite_std
+    ratios = {law: np.median([late_std(law, omega_ref, t_d_scale, s) / finite_std(SPEC, omega_ref, t_d_scale, s)
+                              for s in SEEDS]) for law in ('lqg', 'lqr')}
+    assert ratios['lqg'] < 1.3 and ratios['lqr'] > 3.0, ratios
+
+
 @pytest.mark.parametrize('t_d_scale', [1.15, 1.3])
 def test_on_a_heavier_rock_than_it_is_designed_on_lqg_learns_the_rock_and_reaches_the_bound(t_d_scale):
     """1.0 rad/s, near where the friction slope is steepest (-452 and -511 N m s/rad on these rocks against
@@ -176,10 +187,11 @@ def test_its_time_varying_filter_settles_on_the_riccati_solution():
     lqg.lqg_start(z, grid, 2.0, s.k, s.c1, 2.0, 600.0, 0.0, 1400.0, 1400.0, 1.0)
     for _ in range(60000):
         lqg.lqg_command(z, grid, 2.0, 2.0, sigma ** 2)
-        lqg.lqg_predict(z, grid, 2.0, 1400.0, rate ** 2 * dt)
+        lqg.lqg_predict(z, grid, 2.0, 1400.0, rate ** 2 * dt, 398.0)
     f = table[20 * lqg.ROW + 3:20 * lqg.ROW + 3 + lqg.SIZE ** 2].reshape(lqg.SIZE, lqg.SIZE)
     q = np.eye(lqg.SIZE) * lqg.Q_FLOOR
-    q[3, 3] += rate ** 2 * dt
+    slope = table[20 * lqg.ROW + 2]   # the friction slope at 2 rad/s: T_bias wanders (slope / 398)^2 as fast
+    q[3, 3] += rate ** 2 * dt * (slope / 398.0) ** 2
     c = np.zeros((1, lqg.SIZE))
     c[0, 2] = 1.0
     prior = solve_discrete_are(f.T, c.T, q, np.array([[sigma ** 2]]))

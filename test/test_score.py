@@ -15,6 +15,7 @@ from drill_twin.study.spec import StudySpec
 
 def _row(w, td, seed, std, free, settle=20.0, peak=5000.0):
     return {'omega_ref_rad_s': w, 't_d_scale': td, 'noise_seed': seed, 'std_omega1_late_rad_s': std,
+            'mean_omega1_late_rad_s': w * (1.0 if free else 0.9),
             'stick_slip_free': free, 'settling_time_s': settle, 'peak_t2_N_m': peak, 't2_at_limit_fraction': 0.1,
             'omega1_hat_rms_error_pct': 1.0, 't_lob_hat_rms_error_pct': 2.0, 'error': ''}
 
@@ -24,6 +25,7 @@ def test_a_cell_is_summed_up_over_its_seeds(monkeypatch):
     import drill_twin.study.score as score_module
     monkeypatch.setattr(score_module, 'bound_std', lambda spec, w, td: 0.01)
     monkeypatch.setattr(score_module, 'friction_feeds_bit', lambda w, td: True)
+    monkeypatch.setattr(score_module, 'finite_std', lambda spec, w, td, seed: 0.01 * seed)   # the run's bound
     spec = StudySpec('s', duration_s=150.0)
     rows = [_row(2.0, 1.0, 1, 0.02, True, 100.0), _row(2.0, 1.0, 2, 0.05, False, math.nan),
             _row(2.0, 1.0, 3, 0.03, True, 90.0, peak=9000.0),
@@ -33,12 +35,17 @@ def test_a_cell_is_summed_up_over_its_seeds(monkeypatch):
     assert (low.omega_ref_rad_s, low.seeds, low.free_seeds) == (2.0, 3, 2)
     assert low.std_omega1_rad_s == pytest.approx(0.03) and low.ratio_to_bound == pytest.approx(3.0)
     assert low.settling_time_s == pytest.approx(95.0) and low.settles_late   # free on 2 of 3, settled after 75 s
-    assert low.peak_t2_N_m == 9000.0
+    assert low.peak_t2_N_m == 9000.0 and low.tracking_seeds == 2
     assert high.ratio_to_bound == pytest.approx(1.2) and not high.settles_late
     head = summary(spec, rows, cells)
     # free cells per seed: seed 1 two, seed 2 one, seed 3 one
     assert (head['free_median'], head['free_worst'], head['within_1_3']) == (1, 1, 1)
     assert head['settling_at_10_s'] == pytest.approx(20.0)
+    assert head['off_setpoint'] == 0        # each cell holds its setpoint on 2 of 3 seeds
+    # against each seed's own bound (0.01, 0.02, 0.03): 2, 2.5, 1 -> 2; 1.1, 0.6, 0.43 -> 0.6
+    assert low.ratio_to_finite_bound == pytest.approx(2.0) and high.ratio_to_finite_bound == pytest.approx(0.6)
+    assert low.finite_bound_std_omega1_rad_s == pytest.approx(0.02)
+    assert (head['finite_within_1_3'], head['finite_cells'], head['finite_ratio_worst']) == (1, 2, pytest.approx(2.0))
 
 
 def test_the_bound_is_the_noise_floors_at_each_cell():

@@ -79,7 +79,9 @@ class ControllerParams:
                                     'chosen (studies)', min=0.0, min_exclusive=True)
 
     lqg_bias_rate: float = param(0.1, 'N m/s^0.5', 'lqg: random walk its estimate of the rock\'s misfit torque '
-                                 'is allowed (larger: follows a wrong rock faster, passes more noise to the bit)',
+                                 'is allowed where the friction curve is steepest, less in proportion to the slope '
+                                 'where it is flatter (larger: follows a wrong rock faster, passes more noise to '
+                                 'the bit)',
                                  'chosen (studies)', min=0.0, min_exclusive=True, max=1e5)
     lqg_torque_weight: float = param(5e-11, '1/(N m)^2', 'lqg: LQR weight on torque against the bit speed error '
                                      '[s^2/rad^2] (small: nearly free torque, as the oracle)', 'chosen (studies)',

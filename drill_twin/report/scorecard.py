@@ -77,6 +77,12 @@ def page(law: str, compensator: str, spec: StudySpec, head: dict[str, Any], figu
         f"(each cell: median over seeds) | {head['ratio_median']:.3g} |",
         f"| the same, worst of those cells | {head['ratio_worst']:.3g} |",
         f"| of those cells, within 1.3× the bound | {head['within_1_3']} of {head['fed_cells']} |",
+        f"| Ω1 std ÷ the bound of a {spec.duration_s:g} s run on the seed's own noise, median over those cells | "
+        f"{head['finite_ratio_median']:.3g} |",
+        f"| the same, worst of those cells | {head['finite_ratio_worst']:.3g} |",
+        f"| of those cells, within 1.3× the bound of the run | {head['finite_within_1_3']} of {head['finite_cells']} |",
+        f"| of those cells, the late mean of Ω1 more than 5 % off Ω_ref on most seeds (a ratio there is of a bit "
+        f"held at another speed) | {head['off_setpoint']} |",
         f"| settling time at Ω_ref 10 rad/s, nominal rock (median over seeds) | {head['settling_at_10_s']:.3g} s |",
         f"| peak \\|T2\\| over the map | {head['peak_t2_N_m']:.0f} N m |",
         f"| time with the command at its torque limit (mean share of the late window) | "
@@ -86,7 +92,13 @@ def page(law: str, compensator: str, spec: StudySpec, head: dict[str, Any], figu
         'into the bit (C1 + dT_lob/dΩ1 < 0: low speed), so the ratios above count those cells. Where the rock '
         'damps the bit the table speed tells the bit speed almost exactly and the bound is nearly zero (1e-6 '
         'rad/s at 10 rad/s): there the ratio (in cells.csv and the heat map) measures how much sensor noise a '
-        'law passes to the bit, not how close it is to a limit.', '']
+        'law passes to the bit, not how close it is to a limit.', '',
+        'The bound of the run (drill_twin/study/finite_bound.py) is the same limit for a run of this length: the '
+        'error of the best estimate that starts measuring at t = 0, already at the operating point, knowing the '
+        "friction slope but not the rock's torque, on each seed's own noise. Where the string's mode is nearly "
+        'undamped (about 3 rad/s and above: a time constant of minutes) no estimate converges in one run and it is '
+        'far above the steady-state bound (about 1000× at 3.5–4.5 rad/s); at low speed, where the bit is unstable '
+        'and the estimate converges in seconds, the two agree.', '']
     lines += [f'![{p.stem}]({p.name})' for p in figures]
     lines += ['', 'Per cell: `cells.csv`; every run: `runs.csv`.']
     return '\n'.join(lines) + '\n'
@@ -99,6 +111,8 @@ def write_card(out: Path, law: str, compensator: str, spec: StudySpec, rows: lis
     figures = [
         heat_map(cells, 'ratio_to_bound', f'{law}: Ω1 std ÷ information bound (median over seeds)',
                  'ratio [-] (log scale)', out / 'ratio_to_bound.png', log=True),
+        heat_map(cells, 'ratio_to_finite_bound', f'{law}: Ω1 std ÷ the bound of the run (median over seeds)',
+                 'ratio [-] (log scale)', out / 'ratio_to_finite_bound.png', log=True),
         heat_map(cells, 'free_seeds', f'{law}: seeds on which the cell is stick-slip free (of {cells[0].seeds})',
                  'seeds [-]', out / 'free_seeds.png', outline_free=False)]
     written = [write_table([asdict(c) for c in cells], tuple(f.name for f in fields(CellScore)), out / 'cells.csv'),

@@ -1,0 +1,130 @@
+"""The information bound of one run: how well any law can know the bit speed in a run's late window from the
+table speed measured since the run began, on the run's own noise.
+
+The information bound (:mod:`.noise_floor`) is the best estimate's error in the steady state, after measuring
+for ever. From about 3 rad/s on Table 1's curve the string's 0.19 Hz mode is all but undamped (a time
+constant of one to seven minutes, growing or decaying: the rock's slope nearly cancels the damping), its
+estimate converges over minutes, and in a 150 s run no estimator comes near the steady state: at 3.5-4.5
+rad/s the error this module gives is about a thousand times the steady-state bound.
+
+:func:`finite_bound` is the std over the late window (the study's last LATE_S) of the error of the best
+estimate of Omega1 (the time-varying Kalman filter) of a run of ``steps`` samples. It is generous to a law:
+
+- it estimates from the first sample on, already at the operating point (a run spends its first seconds
+  spinning up to it), on the string linearised with the rock's own friction slope;
+- it does not know the state (twist, Omega1, Omega2; prior spread PRIOR, wide: a tenth of it changes the
+  result by under 3 % at 3 rad/s) nor the rock's torque at the bit (a constant, prior 500 N m: the rock's
+  T_d unknown);
+- on the same noise: the noise of seed s is the twin's own (:mod:`drill_twin.core.noise`, drawn as the plant
+  draws it), so a law's std on seed s is set against the best estimate's error on that very sequence.
+
+It is a comparison on equal noise, not a guarantee for each run: within one window a law's estimate and its
+error can offset a little (a ratio to it a little under 1 on one seed happens); over seeds it is the limit.
+Units: SI (rad, rad/s, N m, s).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import lru_cache
+
+import numpy as np
+
+from ..core.friction import FrictionParams
+from ..core.jit import large_kernel
+from ..core.lqg import operating_point
+from ..core.noise import normal_pair, seed_state
+from ..core.observer import string_model
+from ..core.plant import DrillstringParams
+
+PRIOR = (0.3, 0.2, 0.2, 500.0)   # [rad, rad/s, rad/s, N m] the spread the estimate starts from: twist, Omega1,
+                                 # Omega2, the bit's torque beyond the slope's line
+Q_BOUND = 1e-16                  # the variance every state gains a sample (as noise_floor's bound filter)
+
+
+@large_kernel
+def omega2_draws(seed, steps):
+    """The standard normals the plant scales by sigma_omega2 at steps 1..``steps`` of a run with ``seed``
+    (the first of each pair :func:`drill_twin.core.noise.normal_pair` draws)."""
+    out = np.empty(steps)
+    state = seed_state(seed)
+    for k in range(steps):
+        state, z1, _ = normal_pair(state)
+        out[k] = z1
+    return out
+
+
+@large_kernel
+def late_error_std(a, prior, sigma, draws, late):
+    """Std over the last ``late`` samples of the Omega1 error (state 1) of the Kalman filter of x+ = a x
+    measuring state 2 with noise ``sigma`` * ``draws`` [rad/s], started with error 0 and covariance
+    diag(``prior``)^2 (the error's start adds little where the prior is wide: the filter's first samples
+    forget it)."""
+    n = a.shape[0]
+    p = np.zeros((n, n))
+    for i in range(n):
+        p[i, i] = prior[i] * prior[i]
+    tmp = np.zeros((n, n))
+    e = np.zeros(n)
+    ae = np.zeros(n)
+    g = np.zeros(n)
+    r = sigma * sigma
+    steps = draws.shape[0]
+    total = 0.0
+    total2 = 0.0
+    for k in range(steps):
+        for i in range(n):                       # P = a P a' + Q, the error before the measurement
+            for j in range(n):
+                acc = 0.0
+                for m in range(n):
+                    acc += a[i, m] * p[m, j]
+                tmp[i, j] = acc
+        for i in range(n):
+            for j in range(n):
+                acc = 0.0
+                for m in range(n):
+                    acc += tmp[i, m] * a[j, m]
+                p[i, j] = acc + (Q_BOUND if i == j else 0.0)
+        spread = p[2, 2] + r
+        for i in range(n):
+            g[i] = p[i, 2] / spread
+        for i in range(n):
+            for j in range(n):
+                tmp[i, j] = p[i, j] - g[i] * p[2, j]
+        for i in range(n):
+            for j in range(n):
+                p[i, j] = tmp[i, j]
+        for i in range(n):
+            acc = 0.0
+            for m in range(n):
+                acc += a[i, m] * e[m]
+            ae[i] = acc
+        innovation = ae[2] + sigma * draws[k]
+        for i in range(n):
+            e[i] = ae[i] - g[i] * innovation
+        if k >= steps - late:
+            total += e[1]
+            total2 += e[1] * e[1]
+    mean = total / late
+    return math.sqrt(max(total2 / late - mean * mean, 0.0))
+
+
+@lru_cache(maxsize=4096)
+def finite_bound(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
+                 steps: int, late: int, seed: int) -> float:
+    """The std of Omega1 [rad/s] over the last ``late`` of ``steps`` samples that no law measuring the table
+    speed with the noise of ``seed`` (``sigma_omega2`` a sample) gets below, at ``omega_ref`` on ``rock``
+    (module docstring: what it assumes)."""
+    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
+    return float(late_error_std(a, np.array(PRIOR), sigma_omega2, omega2_draws(seed, steps), late))
+
+
+def finite_bound_at(omega_ref: float, t_d_scale: float, dt: float, sigma_omega2: float, duration_s: float,
+                    late_s: float, seed: int, nominal: FrictionParams = FrictionParams()) -> float:
+    """:func:`finite_bound` of a study cell: the rock T_d ``t_d_scale`` times Table 1's, a run of ``duration_s``
+    [s] at sample time ``dt`` [s], its last ``late_s`` [s]."""
+    steps = int(round(duration_s / dt))
+    times = np.arange(steps + 1) * dt
+    late = int(np.count_nonzero(times[1:] >= times[-1] - late_s))   # the samples the study's late metrics take
+    return finite_bound(DrillstringParams(), replace(nominal, t_d=nominal.t_d * t_d_scale), omega_ref, dt,
+                        sigma_omega2, steps, late, seed)
