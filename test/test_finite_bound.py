@@ -12,7 +12,7 @@ from drill_twin.core.friction import FrictionParams
 from drill_twin.core.lqg import operating_point
 from drill_twin.core.observer import string_model
 from drill_twin.core.plant import DrillstringParams
-from drill_twin.study.finite_bound import PRIOR, finite_bound_at, late_error_std, omega2_draws
+from drill_twin.study.finite_bound import PRIOR, filter_gains, finite_bound_at, late_error_std, omega2_draws
 from drill_twin.study.spec import parse
 
 from test_noise_floor import bound_here
@@ -86,6 +86,6 @@ def test_a_wide_prior_barely_matters():
     """A tenth of PRIOR changes the run's bound at 3 rad/s on the 0.7x rock by under 3 % (the docstring)."""
     a, draws = _a(3.0, 0.7), omega2_draws(4, int(DURATION / DT))
     late = int(LATE / DT) + 1
-    wide = late_error_std(a, np.array(PRIOR), SIGMA, draws, late)
-    narrow = late_error_std(a, np.array(PRIOR) / 10.0, SIGMA, draws, late)
+    wide = late_error_std(a, filter_gains(a, np.array(PRIOR), SIGMA, draws.size), SIGMA, draws, late)
+    narrow = late_error_std(a, filter_gains(a, np.array(PRIOR) / 10.0, SIGMA, draws.size), SIGMA, draws, late)
     assert narrow == pytest.approx(wide, rel=0.03) and narrow <= wide

@@ -55,23 +55,16 @@ def omega2_draws(seed, steps):
 
 
 @large_kernel
-def late_error_std(a, prior, sigma, draws, late):
-    """Std over the last ``late`` samples of the Omega1 error (state 1) of the Kalman filter of x+ = a x
-    measuring state 2 with noise ``sigma`` * ``draws`` [rad/s], started with error 0 and covariance
-    diag(``prior``)^2 (the error's start adds little where the prior is wide: the filter's first samples
-    forget it)."""
+def filter_gains(a, prior, sigma, steps):
+    """The Kalman gains, one row a sample, of the filter of x+ = a x measuring state 2 with noise ``sigma``
+    [rad/s] a sample, started with covariance diag(``prior``)^2 (they do not depend on the noise drawn)."""
     n = a.shape[0]
     p = np.zeros((n, n))
     for i in range(n):
         p[i, i] = prior[i] * prior[i]
     tmp = np.zeros((n, n))
-    e = np.zeros(n)
-    ae = np.zeros(n)
-    g = np.zeros(n)
+    gains = np.zeros((steps, n))
     r = sigma * sigma
-    steps = draws.shape[0]
-    total = 0.0
-    total2 = 0.0
     for k in range(steps):
         for i in range(n):                       # P = a P a' + Q, the error before the measurement
             for j in range(n):
@@ -87,13 +80,28 @@ def late_error_std(a, prior, sigma, draws, late):
                 p[i, j] = acc + (Q_BOUND if i == j else 0.0)
         spread = p[2, 2] + r
         for i in range(n):
-            g[i] = p[i, 2] / spread
+            gains[k, i] = p[i, 2] / spread
         for i in range(n):
             for j in range(n):
-                tmp[i, j] = p[i, j] - g[i] * p[2, j]
+                tmp[i, j] = p[i, j] - gains[k, i] * p[2, j]
         for i in range(n):
             for j in range(n):
                 p[i, j] = tmp[i, j]
+    return gains
+
+
+@large_kernel
+def late_error_std(a, gains, sigma, draws, late):
+    """Std over the last ``late`` samples of the Omega1 error (state 1) of the filter with these ``gains``
+    (:func:`filter_gains`), its measurement noise ``sigma`` * ``draws`` [rad/s], started with error 0 (where
+    the prior is wide its start adds little: the filter's first samples forget it)."""
+    n = a.shape[0]
+    e = np.zeros(n)
+    ae = np.zeros(n)
+    steps = draws.shape[0]
+    total = 0.0
+    total2 = 0.0
+    for k in range(steps):
         for i in range(n):
             acc = 0.0
             for m in range(n):
@@ -101,12 +109,19 @@ def late_error_std(a, prior, sigma, draws, late):
             ae[i] = acc
         innovation = ae[2] + sigma * draws[k]
         for i in range(n):
-            e[i] = ae[i] - g[i] * innovation
+            e[i] = ae[i] - gains[k, i] * innovation
         if k >= steps - late:
             total += e[1]
             total2 += e[1] * e[1]
     mean = total / late
     return math.sqrt(max(total2 / late - mean * mean, 0.0))
+
+
+@lru_cache(maxsize=256)
+def _filter(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
+            steps: int) -> tuple[np.ndarray, np.ndarray]:
+    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
+    return a, filter_gains(a, np.array(PRIOR), sigma_omega2, steps)
 
 
 @lru_cache(maxsize=4096)
@@ -115,8 +130,8 @@ def finite_bound(s: DrillstringParams, rock: FrictionParams, omega_ref: float, d
     """The std of Omega1 [rad/s] over the last ``late`` of ``steps`` samples that no law measuring the table
     speed with the noise of ``seed`` (``sigma_omega2`` a sample) gets below, at ``omega_ref`` on ``rock``
     (module docstring: what it assumes)."""
-    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
-    return float(late_error_std(a, np.array(PRIOR), sigma_omega2, omega2_draws(seed, steps), late))
+    a, gains = _filter(s, rock, omega_ref, dt, sigma_omega2, steps)
+    return float(late_error_std(a, gains, sigma_omega2, omega2_draws(seed, steps), late))
 
 
 def finite_bound_at(omega_ref: float, t_d_scale: float, dt: float, sigma_omega2: float, duration_s: float,
