@@ -72,20 +72,25 @@ def test_over_seeds_it_is_the_expectation_of_an_independent_covariance_recursion
     assert np.mean(runs) == pytest.approx(expected, rel=0.2), (np.mean(runs), expected)
 
 
-def test_a_run_stays_far_above_the_steady_bound_where_the_bits_mode_is_nearly_undamped():
-    """At 3.5 rad/s the string's 0.19 Hz mode decays over minutes: in 150 s no estimate comes near the
-    steady state (the reason the steady-state ratios of docs/scorecards are out of reach there)."""
+def test_where_the_strings_mode_is_nearly_undamped_the_runs_length_sets_the_bound():
+    """At 3.5 rad/s the string's 0.19 Hz mode decays over minutes. The steady-state bound is all but zero there
+    (a stable mode without process noise is known exactly in the end: 1e-6 rad/s, set by the filter's 1e-16
+    floor), but in one 150 s run no estimate converges: about 1e-3 rad/s, and a run four times as long
+    more than halves it (the estimate converges with the run's length, not in seconds)."""
     mode = max(np.linalg.eigvals(_a(3.5, 1.0)[:3, :3]), key=lambda e: abs(np.angle(e)))
     assert 0.9 < abs(mode) < 1.0 and -DT / math.log(abs(mode)) > 120.0, mode   # time constant over 2 min
-    steady = bound_here(_slope(3.5, 1.0), SIGMA, DT)
+    assert bound_here(_slope(3.5, 1.0), SIGMA, DT) < 1e-5
     runs = [finite_bound_at(3.5, 1.0, DT, SIGMA, DURATION, LATE, seed) for seed in range(1, 6)]
-    assert min(runs) > 300.0 * steady, (runs, steady)
+    longer = [finite_bound_at(3.5, 1.0, DT, SIGMA, 4 * DURATION, LATE, seed) for seed in range(1, 6)]
+    assert 3e-4 < np.median(runs) < 3e-3 and np.median(longer) < 0.5 * np.median(runs), (runs, longer)
 
 
-def test_a_wide_prior_barely_matters():
-    """A tenth of PRIOR changes the run's bound at 3 rad/s on the 0.7x rock by under 3 % (the docstring)."""
-    a, draws = _a(3.0, 0.7), omega2_draws(4, int(DURATION / DT))
+@pytest.mark.parametrize('omega_ref, t_d_scale, change', [(3.0, 0.7, 0.03), (4.0, 1.0, 0.15)])
+def test_a_narrower_prior_lowers_the_bound_a_little(omega_ref, t_d_scale, change):
+    """A tenth of PRIOR lowers the run's bound by 2-3 % at 3 rad/s and by 4-12 % at 4 rad/s (the docstring:
+    where the mode is stable what the prior tells lasts; measured on seeds 1-5, here seed 4)."""
+    a, draws = _a(omega_ref, t_d_scale), omega2_draws(4, int(DURATION / DT))
     late = int(LATE / DT) + 1
     wide = late_error_std(a, filter_gains(a, np.array(PRIOR), SIGMA, draws.size), SIGMA, draws, late)
     narrow = late_error_std(a, filter_gains(a, np.array(PRIOR) / 10.0, SIGMA, draws.size), SIGMA, draws, late)
-    assert narrow == pytest.approx(wide, rel=0.03) and narrow <= wide
+    assert (1.0 - change) * wide < narrow <= wide, (narrow, wide)

@@ -187,7 +187,7 @@ def test_its_time_varying_filter_settles_on_the_riccati_solution():
     lqg.lqg_start(z, grid, 2.0, s.k, s.c1, 2.0, 600.0, 0.0, 1400.0, 1400.0, 1.0)
     for _ in range(60000):
         lqg.lqg_command(z, grid, 2.0, 2.0, sigma ** 2)
-        lqg.lqg_predict(z, grid, 2.0, 1400.0, rate ** 2 * dt, 398.0)
+        lqg.lqg_predict(z, grid, 2.0, 1400.0, rate ** 2 * dt, 0.0, 398.0)
     f = table[20 * lqg.ROW + 3:20 * lqg.ROW + 3 + lqg.SIZE ** 2].reshape(lqg.SIZE, lqg.SIZE)
     q = np.eye(lqg.SIZE) * lqg.Q_FLOOR
     slope = table[20 * lqg.ROW + 2]   # the friction slope at 2 rad/s: T_bias wanders (slope / 398)^2 as fast

@@ -76,15 +76,19 @@ def test_the_twins_latency_costs_the_oracle_little():
 
 def test_at_1_rad_s_on_the_nominal_rock_even_the_oracle_is_free_on_only_two_of_the_score_seeds():
     """docs/scorecards: the bound's own severity median is 0.083 there, yet the oracle (the rock known, started
-    in its steady state, no torque limit, the twin's latency) is stick-slip free on seeds 1 and 3 of 1-5 only:
-    being within a few per cent of the bound is not enough for 'free' on these seeds."""
+    in its steady state, no torque limit, the twin's latency), with any of its torque weights, is stick-slip free
+    on at most 2 of seeds 1-5 (measured with 1e-10, its pick: seeds 1 and 3), while within 1.3x of the bound on
+    every seed: being within a few per cent of the bound is not enough for 'free' on these seeds."""
     from drill_twin.analysis.metrics import stick_slip_severity
     from drill_twin.core.modes import SCORE_SEEDS
+    from drill_twin.study.noise_floor import RHOS
     rock = FrictionParams()
-    o = design(S, rock, 1.0, 0.01, 0.05, rho=1e-10, delay=2)
-    runs = [simulate(o, S, rock, 0.01, 0.05, seed, 150.0)[-5000:] for seed in SCORE_SEEDS]
-    severities = [stick_slip_severity(r) for r in runs]
-    assert [s < SEVERITY_GOAL for s in severities] == [True, False, True, False, False], severities
     assert np.median(bound_severity(S, rock, 1.0, 0.01, 0.05)) < SEVERITY_GOAL
     bound = bound_here(-393.0, 0.05, 0.01)
-    assert max(np.std(r) for r in runs) < 1.3 * bound    # within 1.3x of the bound on every seed
+    for rho in RHOS:
+        o = design(S, rock, 1.0, 0.01, 0.05, rho=rho, delay=2)
+        runs = [simulate(o, S, rock, 0.01, 0.05, seed, 150.0)[-5000:] for seed in SCORE_SEEDS]
+        severities = [stick_slip_severity(r) for r in runs]
+        assert sum(s < SEVERITY_GOAL for s in severities) <= 2, (rho, severities)
+        if rho == RHOS[0]:
+            assert max(np.std(r) for r in runs) < 1.3 * bound, rho   # within 1.3x of the bound on every seed

@@ -21,7 +21,8 @@ import numpy as np
 
 from .lqg import STATE as LQG_NAMES
 from .lqg import STATE_SIZE as LQG_STATE
-from .lqg import ROCK_SCALES, bias_slope, grid_points, lqg_command, lqg_predict, lqg_rock, lqg_start, rock_scales, schedule
+from .lqg import (ROCK_SCALES, grid_points, lqg_command, lqg_predict, lqg_rock, lqg_start, rock_scales, schedule,
+                  steepest_fall)
 from .control_laws import (integrate, lqr_gains, lqr_law, soft_torque_gains, soft_torque_law, string_impedance,
                            top_torque_estimate, z_torque_law)
 from .controller_params import CONTROLLER_MODES, ERROR_SIGNS, ControllerParams
@@ -70,7 +71,8 @@ HEAD_NAMES = ('dt', 'kp', 'ki', 'c2_feedforward', 'torque_min', 'torque_max', 'm
               'z_mean_time_constant', 'j2', 'c2', 'c1', 'k', 'lqr_k_twist', 'lqr_k_omega1', 'lqr_k_omega2',
               'lqr_k_integral', 'lqr_friction_time_constant', 'lqr_twist_holds_friction', 'lqr_omega2_estimate',
               'lqg_grid_step', 'lqg_grid_points', 'lqg_handover_band', 'lqg_handover_s', 'lqg_filter_s', 'lqg_handover_step',
-              'lqg_sigma2', 'lqg_q_bias', 'lqg_bias_slope', 'lqg_scale_lo', 'lqg_scale_step', 'lqg_tables', 'lqg_design_scale')
+              'lqg_sigma2', 'lqg_q_bias', 'lqg_q_bias_min',
+              'lqg_steepest_fall', 'lqg_scale_lo', 'lqg_scale_step', 'lqg_tables', 'lqg_design_scale')
 X, U = slots(STATE), slots(INPUTS)
 P = slots(HEAD_NAMES + ('setpoint_count',))
 HEAD = len(HEAD_NAMES)
@@ -97,7 +99,8 @@ def pack(records: Records, dt: float) -> np.ndarray:
         lqg_handover_band=c.lqg_handover_band, lqg_handover_s=c.lqg_handover_s, lqg_filter_s=c.lqg_filter_s,
         lqg_handover_step=c.lqg_handover_step,
         lqg_sigma2=c.lqg_sigma_omega2 ** 2, lqg_q_bias=c.lqg_bias_rate ** 2 * dt,
-        lqg_bias_slope=bias_slope(FrictionParams(), c.lqg_grid_step, lqg_points(c, sp)),
+        lqg_q_bias_min=c.lqg_bias_rate_min ** 2 * dt,
+        lqg_steepest_fall=steepest_fall(FrictionParams(), c.lqg_grid_step, lqg_points(c, sp)),
         lqg_scale_lo=rocks[0], lqg_scale_step=ROCK_SCALES[2], lqg_tables=float(len(rocks)),
         lqg_design_scale=c.lqg_design_t_d_scale)
     assert tuple(head) == HEAD_NAMES
@@ -266,7 +269,8 @@ def update(t, x, u, p):
     if mode != LQG:
         x[X.lqg_engaged], x[X.lqg_calm_s] = 0.0, 0.0   # a later switch to lqg starts with a handover
     elif x[X.lqg_engaged] != 0.0:
-        lqg_predict(lqg_estimate(x), lqg_grid(p), ref, command, p[P.lqg_q_bias], p[P.lqg_bias_slope])
+        lqg_predict(lqg_estimate(x), lqg_grid(p), ref, command, p[P.lqg_q_bias], p[P.lqg_q_bias_min],
+                    p[P.lqg_steepest_fall])
     x[X.integral] = integral
     x[X.command_3] = x[X.command_2]
     x[X.command_2] = x[X.command_1]

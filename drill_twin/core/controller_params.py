@@ -79,10 +79,13 @@ class ControllerParams:
                                     'chosen (studies)', min=0.0, min_exclusive=True)
 
     lqg_bias_rate: float = param(0.1, 'N m/s^0.5', 'lqg: random walk its estimate of the rock\'s misfit torque '
-                                 'is allowed where the friction curve is steepest, less in proportion to the slope '
-                                 'where it is flatter (larger: follows a wrong rock faster, passes more noise to '
-                                 'the bit)',
+                                 'is allowed where the friction curve falls steepest, less in proportion to the '
+                                 'slope where it is flatter (larger: follows a wrong rock faster, passes more '
+                                 'noise to the bit)',
                                  'chosen (studies)', min=0.0, min_exclusive=True, max=1e5)
+    lqg_bias_rate_min: float = param(0.01, 'N m/s^0.5', "lqg: the slowest its misfit torque's random walk gets "
+                                     'where the friction curve is flat (a misfit that changes in a run is followed '
+                                     'that slowly)', 'chosen (studies)', min=0.0, max=1e5)
     lqg_torque_weight: float = param(5e-11, '1/(N m)^2', 'lqg: LQR weight on torque against the bit speed error '
                                      '[s^2/rad^2] (small: nearly free torque, as the oracle)', 'chosen (studies)',
                                      min=0.0, min_exclusive=True, max=1.0)
@@ -120,6 +123,9 @@ class ControllerParams:
         if self.lqg_estimate_rock and not lo <= self.lqg_design_t_d_scale <= hi:
             raise ParameterError(f'lqg_design_t_d_scale={self.lqg_design_t_d_scale!r} must be within the rocks lqg '
                                  f'has tables for, {lo:g} to {hi:g}, with lqg_estimate_rock (or set it false)')
+        if self.lqg_bias_rate_min > self.lqg_bias_rate:
+            raise ParameterError(f'lqg_bias_rate_min={self.lqg_bias_rate_min!r} must be at most '
+                                 f'lqg_bias_rate={self.lqg_bias_rate!r}')
         if self.lqg_grid_max / self.lqg_grid_step > 2000.0:
             raise ParameterError(f'lqg_grid_max={self.lqg_grid_max!r} / lqg_grid_step={self.lqg_grid_step!r} '
                                  'must be at most 2000 grid points (each is a Riccati solution)')

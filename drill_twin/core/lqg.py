@@ -8,7 +8,7 @@ torque, on a Kalman filter of the measured table speed, but
   it estimates, linearly between grid points and rocks;
 - the rock's misfit (its other T_d and slope, the drive's lag) is first left to one estimated state, a torque
   on the bit modelled as a random walk of ``lqg_bias_rate`` N m/s^0.5 where the friction curve is steepest,
-  less where it is flatter (:func:`lqg_predict`), which the LQR cancels; once its filter
+  less where it is flatter, down to ``lqg_bias_rate_min`` (:func:`lqg_predict`), which the LQR cancels; once its filter
   has run ``lqg_filter_s`` on lqr's commands it takes the rock whose T_lob at Omega_ref is the bit torque it
   estimates (:func:`lqg_rock`, each sample until it commands; ``lqg_estimate_rock`` false: always the rock
   ``lqg_design_t_d_scale`` it starts on);
@@ -217,22 +217,23 @@ def lqg_command(z, grid, ref, omega2_measured, sigma2):
     return u
 
 
-def bias_slope(rock: FrictionParams, step: float, points: int) -> float:
-    """[N m s/rad] the steepest fall of ``rock``'s T_lob on the grid Omega_ref = 0, step, ... (Table 1's: 398 at
-    0.9 rad/s): where the slope is this steep T_bias wanders at the full ``lqg_bias_rate``."""
+def steepest_fall(rock: FrictionParams, step: float, points: int) -> float:
+    """[N m s/rad] the steepest fall of ``rock``'s T_lob with speed on the grid Omega_ref = 0, step, ... (Table
+    1's: 398 at 0.9 rad/s): where the slope is this steep T_bias wanders at the full ``lqg_bias_rate``."""
     a = (rock.alpha1, rock.alpha2, rock.alpha3)
     return max(1e-9, max(-t_lob_slope(i * step, rock.t_d, *a) for i in range(points)))
 
 
 @kernel
-def lqg_predict(z, grid, ref, command, q_bias, steepest):
+def lqg_predict(z, grid, ref, command, q_bias, q_bias_min, steepest):
     """The estimate of the next sample and its P (in place), ``command`` [N m] being what was sent now.
-    T_bias gains the variance ``q_bias`` a sample times (slope / ``steepest``)^2, at most 1: a wrong rock's
-    misfit moves with the bit's speed as the friction slope at Omega_ref does, and where the curve is flat
-    (3 rad/s and above) a wandering T_bias only passes noise into the all but undamped string mode."""
+    T_bias gains the variance ``q_bias`` a sample times (slope at Omega_ref / ``steepest``)^2, between
+    ``q_bias_min`` and ``q_bias``: a wrong rock's misfit moves with the bit's speed as the friction slope does,
+    and where the curve is flat (3 rad/s and above) a fast-wandering T_bias only passes noise into the all but
+    undamped string mode; the floor keeps a misfit that changes in a run followed there, slowly."""
     row = _row(grid, ref, z[SCALE])
     twist_eq, t2_eq = _at2(row, 0), _at2(row, 1)
-    q_walk = q_bias * min(1.0, (_at2(row, 2) / steepest) ** 2)
+    q_walk = max(q_bias_min, q_bias * min(1.0, (_at2(row, 2) / steepest) ** 2))
     f = np.empty((SIZE, SIZE))
     d = np.empty(SIZE)
     for r in range(SIZE):

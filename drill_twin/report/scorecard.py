@@ -96,9 +96,10 @@ def page(law: str, compensator: str, spec: StudySpec, head: dict[str, Any], figu
         'The bound of the run (drill_twin/study/finite_bound.py) is the same limit for a run of this length: the '
         'error of the best estimate that starts measuring at t = 0, already at the operating point, knowing the '
         "friction slope but not the rock's torque, on each seed's own noise. Where the string's mode is nearly "
-        'undamped (about 3 rad/s and above: a time constant of minutes) no estimate converges in one run and it is '
-        'far above the steady-state bound (about 1000× at 3.5–4.5 rad/s); at low speed, where the bit is unstable '
-        'and the estimate converges in seconds, the two agree.', '']
+        'undamped (about 3 rad/s and above: a time constant of minutes) no estimate converges in one run; where '
+        'that mode is stable (3.5 rad/s and above) the steady-state bound is all but zero (its 1e-6 rad/s is the '
+        "bound filter's numerical floor) and the ratio to it says nothing. At low speed, where the bit is unstable "
+        'and the estimate converges in seconds, the two agree. Both are yardsticks of a linearised string.', '']
     lines += [f'![{p.stem}]({p.name})' for p in figures]
     lines += ['', 'Per cell: `cells.csv`; every run: `runs.csv`.']
     return '\n'.join(lines) + '\n'

@@ -1,26 +1,31 @@
-"""The information bound of one run: how well any law can know the bit speed in a run's late window from the
-table speed measured since the run began, on the run's own noise.
+"""The information bound of one run: how well a law could know the bit speed in a run's late window from the
+table speed measured since the run began, on the run's own noise. A yardstick, like the steady-state one.
 
 The information bound (:mod:`.noise_floor`) is the best estimate's error in the steady state, after measuring
 for ever. From about 3 rad/s on Table 1's curve the string's 0.19 Hz mode is all but undamped (a time
-constant of one to seven minutes, growing or decaying: the rock's slope nearly cancels the damping), its
-estimate converges over minutes, and in a 150 s run no estimator comes near the steady state: at 3.5-4.5
-rad/s the error this module gives is about a thousand times the steady-state bound.
+constant of one to seven minutes, growing or decaying: the rock's slope nearly cancels the damping), and its
+estimate converges with the length of the run, not in seconds. Where that mode is stable (3.5 rad/s and up)
+the steady-state bound is all but zero (a stable mode with no process noise is known exactly in the end; its
+1e-6 rad/s there is the filter's 1e-16 floor), while in a 150 s run the best estimate still errs by about
+1e-3 rad/s.
 
 :func:`finite_bound` is the std over the late window (the study's last LATE_S) of the error of the best
 estimate of Omega1 (the time-varying Kalman filter) of a run of ``steps`` samples. It is generous to a law:
 
 - it estimates from the first sample on, already at the operating point (a run spends its first seconds
   spinning up to it), on the string linearised with the rock's own friction slope;
-- it does not know the state (twist, Omega1, Omega2; prior spread PRIOR, wide: a tenth of it changes the
-  result by under 3 % at 3 rad/s) nor the rock's torque at the bit (a constant, prior 500 N m: the rock's
-  T_d unknown);
+- it does not know the state (twist, Omega1, Omega2; prior spread PRIOR, wider than the observer's own
+  error when lqg starts, 0.04-0.07 rad and 0.03-0.06 rad/s at 3 rad/s; a tenth of it lowers the result by 2-3 %
+  at 3 rad/s and 4-12 % at 4 rad/s, where the mode is stable and what the prior tells lasts) nor the rock's
+  torque at the bit (a constant, prior 500 N m: the rock's T_d unknown);
 - on the same noise: the noise of seed s is the twin's own (:mod:`drill_twin.core.noise`, drawn as the plant
   draws it), so a law's std on seed s is set against the best estimate's error on that very sequence.
 
-It is a comparison on equal noise, not a guarantee for each run: within one window a law's estimate and its
-error can offset a little (a ratio to it a little under 1 on one seed happens); over seeds it is the limit.
-Units: SI (rad, rad/s, N m, s).
+It is a comparison on equal noise, not a proof for each run: within one window a law's estimate and its error
+can offset (the window's mean is taken out of its std), and where the linearisation fails (0.5 rad/s sits on
+the Stribeck hump: the slope runs from +56 to -233 N m s/rad between 0.45 and 0.6 rad/s) a law can be below
+it, as below the steady-state bound (lqg at 0.5 rad/s: 0.82-1.0x of either, seeds 1-5).
+Units: SI (rad, rad/s, N m, s); ``dt`` [s], ``steps`` and ``late`` in samples.
 """
 from __future__ import annotations
 
@@ -38,7 +43,7 @@ from ..core.observer import string_model
 from ..core.plant import DrillstringParams
 
 PRIOR = (0.3, 0.2, 0.2, 500.0)   # [rad, rad/s, rad/s, N m] the spread the estimate starts from: twist, Omega1,
-                                 # Omega2, the bit's torque beyond the slope's line
+                                 # Omega2, and T_lob's offset from its tangent at Omega_ref
 Q_BOUND = 1e-16                  # the variance every state gains a sample (as noise_floor's bound filter)
 
 
@@ -117,7 +122,7 @@ def late_error_std(a, gains, sigma, draws, late):
     return math.sqrt(max(total2 / late - mean * mean, 0.0))
 
 
-@lru_cache(maxsize=256)
+@lru_cache(maxsize=8)
 def _filter(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
             steps: int) -> tuple[np.ndarray, np.ndarray]:
     a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
