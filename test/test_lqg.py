@@ -214,3 +214,18 @@ def test_a_running_controller_refuses_a_switch_into_lqg():
     with pytest.raises(ParameterError, match='lqg_design_t_d_scale=2.0 must be within the rocks lqg has tables for'):
         ControllerParams(lqg_design_t_d_scale=2.0).check()   # it would start on a rock it has no table for
     ControllerParams(lqg_design_t_d_scale=2.0, lqg_estimate_rock=False).check()
+
+
+def test_the_bias_walk_is_scaled_by_the_steepest_fall_of_table_1s_curve_and_floored():
+    """steepest_fall: the largest fall of T_lob with speed on the grid, here from T_lob's own differences (398
+    N m s/rad near 0.9 rad/s); a floor above the rate is refused at the door."""
+    from drill_twin.core.friction import t_lob
+    from drill_twin.core.lqg import steepest_fall
+    from drill_twin.core.spec import ParameterError
+    r, h = FrictionParams(), 1e-6
+    falls = [-(t_lob(w + h, r.t_d, r.alpha1, r.alpha2, r.alpha3) - t_lob(w - h, r.t_d, r.alpha1, r.alpha2, r.alpha3))
+             / (2 * h) for w in np.arange(1, 201) * 0.1]
+    assert steepest_fall(r, 0.1, 201) == pytest.approx(max(falls), rel=1e-6)
+    assert 390.0 < max(falls) < 405.0 and abs(0.1 * (1 + int(np.argmax(falls))) - 0.9) < 1e-9
+    with pytest.raises(ParameterError, match='lqg_bias_rate_min=0.2 must be at most lqg_bias_rate=0.1'):
+        ControllerParams(mode='lqg', lqg_bias_rate_min=0.2).check()
