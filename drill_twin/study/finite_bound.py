@@ -37,14 +37,12 @@ import numpy as np
 
 from ..core.friction import FrictionParams
 from ..core.jit import large_kernel
-from ..core.lqg import operating_point
 from ..core.noise import normal_pair, seed_state
-from ..core.observer import string_model
 from ..core.plant import DrillstringParams
+from .noise_floor import Q_BOUND, linearised_string
 
 PRIOR = (0.3, 0.2, 0.2, 500.0)   # [rad, rad/s, rad/s, N m] the spread the estimate starts from: twist, Omega1,
                                  # Omega2, and T_lob's offset from its tangent at Omega_ref
-Q_BOUND = 1e-16                  # the variance every state gains a sample (as noise_floor's bound filter)
 
 
 @large_kernel
@@ -125,7 +123,7 @@ def late_error_std(a, gains, sigma, draws, late):
 @lru_cache(maxsize=8)
 def _filter(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float, sigma_omega2: float,
             steps: int) -> tuple[np.ndarray, np.ndarray]:
-    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
+    a = linearised_string(s, rock, omega_ref, dt)
     return a, filter_gains(a, np.array(PRIOR), sigma_omega2, steps)
 
 

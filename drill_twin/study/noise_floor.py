@@ -33,6 +33,7 @@ from ..core.plant import PLANT, DrillstringParams, InitialState
 from .cells import LATE_S, SEVERITY_MAX
 
 RHOS = (1e-10, 1e-9, 1e-8)   # the oracle's designs: torque weights from nearly free to cheap
+Q_BOUND = 1e-16              # the variance every state of the bound's filter gains a sample (numerically 0)
 BIAS_RATE = 0.01             # [N m/s^0.5] random walk the oracle allows its T_lob (it knows T_lob exactly)
 
 
@@ -107,15 +108,20 @@ def simulate(o: Oracle, s: DrillstringParams, rock: FrictionParams, dt: float, s
     return omega1
 
 
+def linearised_string(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float) -> np.ndarray:
+    """A of (twist, Omega1, Omega2, T_lob) a sample ``dt`` [s], the rock's friction slope at ``omega_ref`` in the
+    bit's damping, T_lob's offset from that tangent constant (the bounds' model)."""
+    return string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)[0]
+
+
 def _bound_filter(s: DrillstringParams, rock: FrictionParams, omega_ref: float, dt: float,
                   sigma_omega2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A, Kalman gain, a-posteriori error covariance) of the filter without process noise on
     (twist, Omega1, Omega2), measuring Omega2, on the string linearised with the rock's slope."""
     from scipy.linalg import solve_discrete_are
-    a, _ = string_model(s.j1, s.j2, s.c1 + operating_point(s, rock, omega_ref)[0], s.c2, s.k, dt)
-    a, r = a[:3, :3], sigma_omega2 ** 2
+    a, r = linearised_string(s, rock, omega_ref, dt)[:3, :3], sigma_omega2 ** 2
     c = np.array([[0.0, 0.0, 1.0]])
-    p = solve_discrete_are(a.T, c.T, np.eye(3) * 1e-16, np.array([[r]]))   # before the measurement
+    p = solve_discrete_are(a.T, c.T, np.eye(3) * Q_BOUND, np.array([[r]]))   # before the measurement
     gain = p[:, 2] / (p[2, 2] + r)
     return a, gain, p - np.outer(gain, p[2, :])                            # after it
 
