@@ -91,3 +91,31 @@ def test_ctrl_c_of_a_monolithic_run_ends_it_with_130_and_writes_nothing(world, a
     out, err = p.communicate(timeout=60)
     assert p.returncode in (130, -signal.SIGINT) and 'Traceback' not in err, err
     assert not (world / 'bags' / 'long').exists() and leftovers(world) == []
+
+
+CTRL_C_AT = {   # where the executable's own code sends itself SIGINT: the moments between the interpreter's start
+    # and the verb, and between the verb and the exit, which a user's Ctrl-C can hit as well
+    'while it parses': 'm._complete = lambda parser: ctrl_c()',
+    'while numba loads': 'import drill_twin.core.jit as j; j.KERNELS.choose = lambda on: ctrl_c()',
+    'once the verb returned': 'w = m.without_broken_pipe; m.without_broken_pipe = lambda f: (w(f), ctrl_c())[0]',
+    'after main returned': 'm.main = (lambda main: lambda: (main(), ctrl_c())[0])(m.main)',
+}
+
+
+@pytest.mark.parametrize('where', CTRL_C_AT)
+def test_ctrl_c_between_start_and_exit_ends_the_executable_with_130_and_no_traceback(world, where):
+    """As ``drill-twin monolithic`` runs (argv from the command line, as the executable has it), SIGINT at
+    each of those moments: exit 130 (or death by SIGINT, which a shell shows as 130), no traceback, no bag."""
+    code = '\n'.join([
+        'import os, signal, sys',
+        'from drill_twin.cli import main as m',
+        'def ctrl_c():',
+        '    os.kill(os.getpid(), signal.SIGINT)',
+        CTRL_C_AT[where],
+        "sys.argv = ['drill-twin', 'monolithic', 'tiny.yaml', '--bag', 'bags/tiny']",
+        'sys.exit(m.main())'])
+    p = subprocess.run([str(BIN / 'python'), '-c', code], capture_output=True, text=True, cwd=world, timeout=120)
+    assert p.returncode in (130, -signal.SIGINT) and 'Traceback' not in p.stderr, (p.returncode, p.stderr)
+    if where in ('while it parses', 'while numba loads'):
+        assert not (world / 'bags' / 'tiny').exists()
+    assert leftovers(world) == []

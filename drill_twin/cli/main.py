@@ -17,24 +17,26 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 """
 from __future__ import annotations
 
-import argparse
-import os
-import signal
-import sys
-from typing import Sequence
+import _signal   # the C module (signal.py loads enum first): the handler below goes in before any other import
 
 
 def _exit_130(_signum: int, _frame: object) -> None:
     raise SystemExit(130)
 
 
-# Ctrl-C while the modules below load (a second or so): exit 130 without a traceback; main() restores
-# Python's handler (KeyboardInterrupt) for the verbs
-if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+# Ctrl-C while the modules below load and main() parses (a second or so): exit 130 without a traceback;
+# _main() restores Python's handler (KeyboardInterrupt) just before the verb runs
+if _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
     try:
-        signal.signal(signal.SIGINT, _exit_130)
+        _signal.signal(_signal.SIGINT, _exit_130)
     except ValueError:   # imported outside the main thread
         pass
+
+import argparse  # noqa: E402
+import os  # noqa: E402
+import signal  # noqa: E402
+import sys  # noqa: E402
+from typing import Sequence  # noqa: E402
 
 from ..bag.errors import BagError  # noqa: E402
 from ..core.errors import ConfigError, NonFiniteStateError  # noqa: E402
@@ -227,10 +229,21 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    if signal.getsignal(signal.SIGINT) is _exit_130:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    """The command's exit code. In the executable, Ctrl-C at any point gives 130 and no traceback: until a
+    verb runs, through the handler installed at import (the parser, argcomplete and numba load there); while
+    it runs, as KeyboardInterrupt (the verb's clean-up runs); after it, by the default action."""
+    if argv is not None and signal.getsignal(signal.SIGINT) is _exit_130:   # called in a Python session: its
+        signal.signal(signal.SIGINT, signal.default_int_handler)            # Ctrl-C stays KeyboardInterrupt
     stacks_on_signal()
-    return without_broken_pipe(lambda: _main(argv))
+    try:
+        return without_broken_pipe(lambda: _main(argv))
+    except KeyboardInterrupt:   # after the verb (in a Python session, Ctrl-C outside the verb is the session's)
+        if argv is not None:
+            raise
+        return 130
+    finally:
+        if argv is None:   # the executable: a Ctrl-C from here to the exit ends it by SIGINT (a shell shows 130)
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -255,6 +268,8 @@ def _main(argv: Sequence[str] | None) -> int:
         from ..core.jit import KERNELS
         KERNELS.choose(args.command not in PLAIN_KERNEL_VERBS)
     try:
+        if signal.getsignal(signal.SIGINT) is _exit_130:   # the verb's clean-up needs KeyboardInterrupt
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         return args.func(args)
     except (ConfigError, BagError) as exc:   # bad input: one line, exit 2
         return _error(str(exc), 2)
