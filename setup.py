@@ -35,7 +35,7 @@ setup(
             'recorder = drill_twin.nodes.entry:recorder_main',
             'replay = drill_twin.nodes.entry:replay_main',
             'twin = drill_twin.nodes.twin:main',
-            'drill-twin = drill_twin.cli.main:main',
+            'drill-twin = drill_twin.cli.entry:main',
         ],
         # this package's own plugin devices (core/plugins.py): chosen by name as another package's would be
         'drill_twin.devices': ['string_lqg = drill_twin.core.string_lqg_device:STRING_LQG'],

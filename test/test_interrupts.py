@@ -80,7 +80,7 @@ def test_ctrl_c_while_export_writes_keeps_the_old_table_whole(world, capfd, monk
 @pytest.mark.parametrize('after', ['at once', 'once it has threads'])
 def test_ctrl_c_of_a_monolithic_run_ends_it_with_130_and_writes_nothing(world, after):
     """Whether SIGINT arrives while the interpreter starts, the modules load or the compiled loop runs:
-    exit 130 (or death by SIGINT before Python handles signals, which a shell shows as 130), no traceback."""
+    exit 130 (or death by SIGINT before the verb runs, which a shell shows as 130), no traceback."""
     (world / 'long.yaml').write_text(SCENARIO.replace('3.0', '90000.0'))   # 9e6 steps: tens of seconds here
     p = subprocess.Popen([str(BIN / 'drill-twin'), 'monolithic', 'long.yaml', '--bag', 'bags/long'],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=world)
@@ -88,34 +88,51 @@ def test_ctrl_c_of_a_monolithic_run_ends_it_with_130_and_writes_nothing(world, a
         while p.poll() is None and len(os.listdir(f'/proc/{p.pid}/task')) < 2:
             time.sleep(0.05)
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    out, err = _ended_or_stacks(p)
     assert p.returncode in (130, -signal.SIGINT) and 'Traceback' not in err, err
     assert not (world / 'bags' / 'long').exists() and leftovers(world) == []
 
 
-CTRL_C_AT = {   # where the executable's own code sends itself SIGINT: the moments between the interpreter's start
-    # and the verb, and between the verb and the exit, which a user's Ctrl-C can hit as well
-    'while it parses': 'm._complete = lambda parser: ctrl_c()',
-    'while numba loads': 'import drill_twin.core.jit as j; j.KERNELS.choose = lambda on: ctrl_c()',
-    'once the verb returned': 'w = m.without_broken_pipe; m.without_broken_pipe = lambda f: (w(f), ctrl_c())[0]',
-    'after main returned': 'm.main = (lambda main: lambda: (main(), ctrl_c())[0])(m.main)',
+def _ended_or_stacks(p: subprocess.Popen, timeout_s: float = 60.0) -> tuple[str, str]:
+    """The output of a process that was sent SIGINT; if it still runs after ``timeout_s``, the test fails
+    with every thread's stack (SIGUSR1: the executable's faulthandler writes them to stderr)."""
+    try:
+        return p.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        p.send_signal(signal.SIGUSR1)
+        try:
+            p.communicate(timeout=5.0)   # the process goes on: this only waits for the stacks
+        except subprocess.TimeoutExpired:
+            pass
+        p.kill()
+        _out, err = p.communicate()
+        pytest.fail(f'still running {timeout_s:g} s after SIGINT; its threads then:\n{err[-8000:]}')
+
+
+CTRL_C_AT = {   # where the executable sends itself SIGINT, and how it must end: by SIGINT's default action
+    # before the verb (nothing is written yet; an exception there could be lost in an import), 130 after it
+    'while it parses': ('m._complete = lambda parser: ctrl_c()', -signal.SIGINT),
+    'while numba loads': ('import drill_twin.core.jit as j; j.KERNELS.choose = lambda on: ctrl_c()', -signal.SIGINT),
+    'once the verb returned': ('w = m.without_broken_pipe; m.without_broken_pipe = lambda f: (w(f), ctrl_c())[0]', 130),
+    'after main returned': ('entry.main = (lambda main: lambda: (main(), ctrl_c())[0])(entry.main)', -signal.SIGINT),
 }
 
 
 @pytest.mark.parametrize('where', CTRL_C_AT)
-def test_ctrl_c_between_start_and_exit_ends_the_executable_with_130_and_no_traceback(world, where):
-    """As ``drill-twin monolithic`` runs (argv from the command line, as the executable has it), SIGINT at
-    each of those moments: exit 130 (or death by SIGINT, which a shell shows as 130), no traceback, no bag."""
+def test_ctrl_c_between_start_and_exit_ends_the_executable_without_a_traceback(world, where):
+    """As ``drill-twin monolithic`` runs (entered as the executable is, argv from the command line), SIGINT at
+    each of those moments: the exit expected there (a shell shows both as 130), no traceback, no bag."""
+    patch, expected = CTRL_C_AT[where]
     code = '\n'.join([
         'import os, signal, sys',
-        'from drill_twin.cli import main as m',
+        'from drill_twin.cli import entry, main as m',
         'def ctrl_c():',
         '    os.kill(os.getpid(), signal.SIGINT)',
-        CTRL_C_AT[where],
+        patch,
         "sys.argv = ['drill-twin', 'monolithic', 'tiny.yaml', '--bag', 'bags/tiny']",
-        'sys.exit(m.main())'])
+        'sys.exit(entry.main())'])
     p = subprocess.run([str(BIN / 'python'), '-c', code], capture_output=True, text=True, cwd=world, timeout=120)
-    assert p.returncode in (130, -signal.SIGINT) and 'Traceback' not in p.stderr, (p.returncode, p.stderr)
-    if where in ('while it parses', 'while numba loads'):
+    assert p.returncode == expected and 'Traceback' not in p.stderr, (p.returncode, p.stderr)
+    if expected == -signal.SIGINT and where != 'after main returned':
         assert not (world / 'bags' / 'tiny').exists()
     assert leftovers(world) == []

@@ -17,36 +17,19 @@ Shell completion (argcomplete, as ros2cli): ``eval "$(register-python-argcomplet
 """
 from __future__ import annotations
 
-import _signal   # the C module (signal.py loads enum first): the handler below goes in before any other import
+import argparse
+import os
+import signal
+import sys
+from typing import Sequence
 
-
-def _exit_130(_signum: int, _frame: object) -> None:
-    raise SystemExit(130)
-
-
-# Ctrl-C while the modules below load and main() parses (a second or so): exit 130 without a traceback;
-# _main() restores Python's handler (KeyboardInterrupt) just before the verb runs
-if _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
-    try:
-        _signal.signal(_signal.SIGINT, _exit_130)
-    except ValueError:   # imported outside the main thread
-        pass
-
-import argparse  # noqa: E402
-import os  # noqa: E402
-import signal  # noqa: E402
-import sys  # noqa: E402
-from typing import Sequence  # noqa: E402
-
-from ..bag.errors import BagError  # noqa: E402
-from ..core.errors import ConfigError, NonFiniteStateError  # noqa: E402
-from ..host.pipes import stacks_on_signal, without_broken_pipe  # noqa: E402
-from ..core.wiring import NAMESPACE  # noqa: E402
-from .verbs import (PLAIN_KERNEL_VERBS, cmd_analyze, cmd_benchmark, cmd_compare, cmd_devices,  # noqa: E402
+from ..bag.errors import BagError
+from ..core.errors import ConfigError, NonFiniteStateError
+from ..host.pipes import stacks_on_signal, without_broken_pipe
+from ..core.wiring import NAMESPACE
+from .verbs import (PLAIN_KERNEL_VERBS, cmd_analyze, cmd_benchmark, cmd_compare, cmd_devices,
                     cmd_export, cmd_info, cmd_monolithic, cmd_paper, cmd_redrive, cmd_repair, cmd_report,
                     cmd_run, cmd_scenarios, cmd_soak)
-
-
 
 
 EXAMPLES = {   # verb -> what its --help shows under "examples"
@@ -229,20 +212,18 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command's exit code. In the executable, Ctrl-C at any point gives 130 and no traceback: until a
-    verb runs, through the handler installed at import (the parser, argcomplete and numba load there); while
-    it runs, as KeyboardInterrupt (the verb's clean-up runs); after it, by the default action."""
-    if argv is not None and signal.getsignal(signal.SIGINT) is _exit_130:   # called in a Python session: its
-        signal.signal(signal.SIGINT, signal.default_int_handler)            # Ctrl-C stays KeyboardInterrupt
+    """The command's exit code. In the executable (argv None, entered through :mod:`.entry`), Ctrl-C gives
+    130 or death by SIGINT (a shell shows 130) and no traceback at any point: before the verb by SIGINT's
+    default action, during it as KeyboardInterrupt (the verb's clean-up runs), after it the default again."""
     stacks_on_signal()
     try:
         return without_broken_pipe(lambda: _main(argv))
-    except KeyboardInterrupt:   # after the verb (in a Python session, Ctrl-C outside the verb is the session's)
+    except KeyboardInterrupt:   # as the verb returned (in a Python session, Ctrl-C outside a verb is the session's)
         if argv is not None:
             raise
         return 130
     finally:
-        if argv is None:   # the executable: a Ctrl-C from here to the exit ends it by SIGINT (a shell shows 130)
+        if argv is None:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
@@ -267,9 +248,11 @@ def _main(argv: Sequence[str] | None) -> int:
     if entry_point:   # main([...]) called in a Python session leaves the session's kernels as they are
         from ..core.jit import KERNELS
         KERNELS.choose(args.command not in PLAIN_KERNEL_VERBS)
+        if KERNELS.compiled:   # loaded while Ctrl-C still has its default action (.entry): an interrupt raised
+            import numba  # noqa: F401  # inside numpy's or llvmlite's C extensions can come out as an ImportError
     try:
-        if signal.getsignal(signal.SIGINT) is _exit_130:   # the verb's clean-up needs KeyboardInterrupt
-            signal.signal(signal.SIGINT, signal.default_int_handler)
+        if entry_point and signal.getsignal(signal.SIGINT) is signal.SIG_DFL:   # .entry's: the verb's clean-up
+            signal.signal(signal.SIGINT, signal.default_int_handler)             # needs KeyboardInterrupt
         return args.func(args)
     except (ConfigError, BagError) as exc:   # bad input: one line, exit 2
         return _error(str(exc), 2)
