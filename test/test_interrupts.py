@@ -110,29 +110,45 @@ def _ended_or_stacks(p: subprocess.Popen, timeout_s: float = 60.0) -> tuple[str,
 
 
 CTRL_C_AT = {   # where the executable sends itself SIGINT, and how it must end: by SIGINT's default action
-    # before the verb (nothing is written yet; an exception there could be lost in an import), 130 after it
+    # outside the verb (nothing is written before it; an exception there could be lost in an import), 130 in it
     'while it parses': ('m._complete = lambda parser: ctrl_c()', -signal.SIGINT),
     'while numba loads': ('import drill_twin.core.jit as j; j.KERNELS.choose = lambda on: ctrl_c()', -signal.SIGINT),
-    'once the verb returned': ('w = m.without_broken_pipe; m.without_broken_pipe = lambda f: (w(f), ctrl_c())[0]', 130),
+    'as the verb returns': ('v = m.cmd_monolithic; m.cmd_monolithic = lambda args: (v(args), ctrl_c())[0]', 130),
+    'once the verb returned': ('w = m.without_broken_pipe; m.without_broken_pipe = lambda f: (w(f), ctrl_c())[0]',
+                               -signal.SIGINT),
     'after main returned': ('entry.main = (lambda main: lambda: (main(), ctrl_c())[0])(entry.main)', -signal.SIGINT),
 }
 
 
-@pytest.mark.parametrize('where', CTRL_C_AT)
-def test_ctrl_c_between_start_and_exit_ends_the_executable_without_a_traceback(world, where):
-    """As ``drill-twin monolithic`` runs (entered as the executable is, argv from the command line), SIGINT at
-    each of those moments: the exit expected there (a shell shows both as 130), no traceback, no bag."""
-    patch, expected = CTRL_C_AT[where]
+def _executable_with_ctrl_c(world, where: str, **popen) -> subprocess.CompletedProcess:
+    """``drill-twin monolithic s.yaml --bag bags/s`` (3 s) entered as the executable is (argv from the command
+    line), sending itself SIGINT at ``where``."""
     code = '\n'.join([
         'import os, signal, sys',
         'from drill_twin.cli import entry, main as m',
         'def ctrl_c():',
         '    os.kill(os.getpid(), signal.SIGINT)',
-        patch,
-        "sys.argv = ['drill-twin', 'monolithic', 'tiny.yaml', '--bag', 'bags/tiny']",
+        CTRL_C_AT[where][0],
+        "sys.argv = ['drill-twin', 'monolithic', 's.yaml', '--bag', 'bags/s']",
         'sys.exit(entry.main())'])
-    p = subprocess.run([str(BIN / 'python'), '-c', code], capture_output=True, text=True, cwd=world, timeout=120)
-    assert p.returncode == expected and 'Traceback' not in p.stderr, (p.returncode, p.stderr)
-    if expected == -signal.SIGINT and where != 'after main returned':
-        assert not (world / 'bags' / 'tiny').exists()
+    return subprocess.run([str(BIN / 'python'), '-c', code], capture_output=True, text=True, cwd=world, timeout=120,
+                          **popen)
+
+
+@pytest.mark.parametrize('where', CTRL_C_AT)
+def test_ctrl_c_between_start_and_exit_ends_the_executable_without_a_traceback(world, where):
+    """SIGINT at each of those moments: the exit expected there (a shell shows both as 130), no traceback,
+    no bag from an interrupt before the verb."""
+    p = _executable_with_ctrl_c(world, where)
+    assert p.returncode == CTRL_C_AT[where][1] and 'Traceback' not in p.stderr, (p.returncode, p.stderr)
+    if where in ('while it parses', 'while numba loads'):
+        assert not (world / 'bags' / 's').exists()
     assert leftovers(world) == []
+
+
+@pytest.mark.parametrize('where', ['while it parses', 'after main returned'])
+def test_an_ignored_sigint_stays_ignored(world, where):
+    """Started with SIGINT ignored (a shell's background job, nohup): the command runs to its end."""
+    p = _executable_with_ctrl_c(world, where, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert p.returncode == 0 and 'Traceback' not in p.stderr, (p.returncode, p.stderr)
+    assert (world / 'bags' / 's' / 'metadata.yaml').is_file()

@@ -212,19 +212,11 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command's exit code. In the executable (argv None, entered through :mod:`.entry`), Ctrl-C gives
-    130 or death by SIGINT (a shell shows 130) and no traceback at any point: before the verb by SIGINT's
-    default action, during it as KeyboardInterrupt (the verb's clean-up runs), after it the default again."""
+    """The command's exit code. In the executable (:mod:`.entry`), Ctrl-C ends it without a traceback at any
+    point: before and after the verb by SIGINT's default action (death by SIGINT, which a shell shows as 130),
+    during the verb as KeyboardInterrupt, exit 130 once the verb's clean-up ran."""
     stacks_on_signal()
-    try:
-        return without_broken_pipe(lambda: _main(argv))
-    except KeyboardInterrupt:   # as the verb returned (in a Python session, Ctrl-C outside a verb is the session's)
-        if argv is not None:
-            raise
-        return 130
-    finally:
-        if argv is None:
-            signal.signal(signal.SIGINT, signal.SIG_DFL)
+    return without_broken_pipe(lambda: _main(argv))
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -250,10 +242,15 @@ def _main(argv: Sequence[str] | None) -> int:
         KERNELS.choose(args.command not in PLAIN_KERNEL_VERBS)
         if KERNELS.compiled:   # loaded while Ctrl-C still has its default action (.entry): an interrupt raised
             import numba  # noqa: F401  # inside numpy's or llvmlite's C extensions can come out as an ImportError
+    ours = entry_point and signal.getsignal(signal.SIGINT) is signal.SIG_DFL   # .entry's, not a job's SIG_IGN
     try:
-        if entry_point and signal.getsignal(signal.SIGINT) is signal.SIG_DFL:   # .entry's: the verb's clean-up
-            signal.signal(signal.SIGINT, signal.default_int_handler)             # needs KeyboardInterrupt
-        return args.func(args)
+        try:
+            if ours:   # the verb's clean-up needs KeyboardInterrupt
+                signal.signal(signal.SIGINT, signal.default_int_handler)
+            return args.func(args)
+        finally:   # an interrupt until this is done is still caught below
+            if ours:
+                signal.signal(signal.SIGINT, signal.SIG_DFL)
     except (ConfigError, BagError) as exc:   # bad input: one line, exit 2
         return _error(str(exc), 2)
     except NonFiniteStateError as exc:
@@ -290,5 +287,6 @@ def _crash_log() -> str:
     return path
 
 
-if __name__ == '__main__':
-    sys.exit(main())
+if __name__ == '__main__':   # python -m drill_twin.cli.main: as the executable, Ctrl-C included
+    from .entry import main as executable
+    sys.exit(executable())
