@@ -12,8 +12,6 @@ import _signal   # the C module (signal.py loads enum first): the default action
 if _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:   # not when the shell ignores it (a job in &)
     _signal.signal(_signal.SIGINT, _signal.SIG_DFL)
 
-from . import main as _cli  # noqa: E402
+from .main import main  # noqa: E402  (the console script's callable)
 
-
-def main() -> int:
-    return _cli.main()
+__all__ = ['main']
